@@ -1,0 +1,1 @@
+//! havsim-model

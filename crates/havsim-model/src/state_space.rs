@@ -1,0 +1,58 @@
+//! State-space form of the model with the handle acceleration as input.
+//!
+//! `model.md`, "Transmissibility and the time-domain input": with x1 = q and
+//! x2 = q̇ − M⁻¹·c_in·u,
+//!
+//! ```text
+//! A = [[0, I], [−M⁻¹K, −M⁻¹C]]
+//! B = [[M⁻¹c_in], [M⁻¹(k_in − C·M⁻¹c_in)]]
+//! y = C_out·x = selected entries of x1
+//! ```
+//!
+//! u is the handle acceleration (m/s²) and y the body-site accelerations (m/s²): for a linear
+//! time-invariant model the acceleration transmissibility equals the displacement one, so the
+//! measured acceleration is never integrated.
+
+use nalgebra::{Complex, DMatrix, DVector};
+
+use crate::Site;
+
+/// Continuous-time single-input state space `ẋ = A·x + B·u`, `y = C·x` (no feed-through).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StateSpace {
+    /// State matrix, n×n (n = 2 × degrees of freedom), 1/s units mixed per block.
+    pub a: DMatrix<f64>,
+    /// Input vector, n.
+    pub b: DVector<f64>,
+    /// Output matrix, one row per entry of `outputs`.
+    pub c: DMatrix<f64>,
+    /// The body site each output row measures, in row order.
+    pub outputs: Vec<Site>,
+}
+
+impl StateSpace {
+    /// Number of states.
+    pub fn n_states(&self) -> usize {
+        self.a.nrows()
+    }
+
+    /// Frequency response of every output, `C·(jωI − A)⁻¹·B`, at `freq_hz`.
+    ///
+    /// An independent route to the transmissibility (the model's own
+    /// [`crate::Model::transmissibility`] solves the second-order form); tests compare the two.
+    pub fn freqresp(&self, freq_hz: f64) -> Option<Vec<Complex<f64>>> {
+        let n = self.n_states();
+        let w = 2.0 * std::f64::consts::PI * freq_hz;
+        let mut m = DMatrix::<Complex<f64>>::zeros(n, n);
+        for i in 0..n {
+            for j in 0..n {
+                m[(i, j)] = Complex::new(-self.a[(i, j)], 0.0);
+            }
+            m[(i, i)] += Complex::new(0.0, w);
+        }
+        let b = self.b.map(|v| Complex::new(v, 0.0));
+        let x = m.lu().solve(&b)?;
+        let c = self.c.map(|v| Complex::new(v, 0.0));
+        Some((c * x).iter().copied().collect())
+    }
+}
