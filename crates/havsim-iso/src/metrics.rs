@@ -1,0 +1,1 @@
+//! Per-site vibration metrics over a stream of blocks.
