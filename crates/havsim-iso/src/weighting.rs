@@ -259,8 +259,7 @@ impl WeightingFilter {
         let hp = bilinear_highpass(F1_HZ, Q1, fs);
         let (a1, a2) = matched_poles(F2_HZ, Q2, fs);
         let lp = matched_biquad(a1, a2, mag2_lowpass, lp_match_hz(fs), fs);
-        let (a1, a2) = matched_poles(F4_HZ, Q4, fs);
-        let ht = matched_biquad(a1, a2, mag2_weighting_stage, ht_match_hz(fs), fs);
+        let ht = weighting_stage(fs);
         let (sections, n_sections) = match w {
             Weighting::Wh => ([hp, lp, ht], 3),
             Weighting::WhBandLimited => ([hp, lp, Biquad::default()], 2),
@@ -340,7 +339,44 @@ fn lp_match_hz(fs: f64) -> f64 {
     F2_HZ.min(0.4 * fs)
 }
 
-/// Mid match frequency of the weighting-stage section.
+/// Match frequency of the weighting-stage section's correction zero.
 fn ht_match_hz(fs: f64) -> f64 {
-    (0.25 * fs).min(1250.0)
+    F2_HZ.min(0.25 * fs)
+}
+
+/// The weighting stage H_t as a matched-z section with a correction zero.
+///
+/// Poles and the zero at -ω3 are mapped exactly (z = e^{sT}); the gain makes DC exact. Above
+/// the corners this realises the analog 1/f slope times (πf/fs)/sin(πf/fs), so a second zero at
+/// z = c (0 < c < 1, c ≈ 7 − √48 for fs → ∞) cancels that: c is solved so that the magnitude
+/// is exact at [`ht_match_hz`].
+fn weighting_stage(fs: f64) -> Biquad {
+    let (a1, a2) = matched_poles(F4_HZ, Q4, fs);
+    let z0 = (-2.0 * PI * F3_HZ / fs).exp();
+    let fm = ht_match_hz(fs);
+    let target = mag2_weighting_stage(fm).sqrt();
+    let make = |c: f64| {
+        let g = (1.0 + a1 + a2) / ((1.0 - z0) * (1.0 - c));
+        Biquad {
+            b0: g,
+            b1: -g * (z0 + c),
+            b2: g * z0 * c,
+            a1,
+            a2,
+            s1: 0.0,
+            s2: 0.0,
+        }
+    };
+    let om = 2.0 * PI * fm / fs;
+    let (mut lo, mut hi) = (-0.5, 0.9);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        let m = make(mid).response(om);
+        if m.re.hypot(m.im) < target {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    make(0.5 * (lo + hi))
 }
