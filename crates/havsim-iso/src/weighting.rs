@@ -299,6 +299,16 @@ impl WeightingFilter {
         y
     }
 
+    /// For a [`Weighting::Wh`] filter: one sample through the shared band-limiting stages, and
+    /// then the weighting stage; returns (W_h-bl output, W_h output).
+    #[inline(always)]
+    pub(crate) fn tick_both(&mut self, x: f64) -> (f64, f64) {
+        debug_assert_eq!(self.n_sections, 3);
+        let [s0, s1, s2] = &mut self.sections;
+        let bl = s1.tick(s0.tick(x));
+        (bl, s2.tick(bl))
+    }
+
     /// Clears the state (as freshly constructed).
     pub fn reset(&mut self) {
         for s in &mut self.sections {
