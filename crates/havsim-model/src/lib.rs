@@ -1,1 +1,277 @@
-//! havsim-model
+//! The bent-arm hand-arm vibration model, as data.
+//!
+//! A lumped-parameter network (named coordinates with inertias, spring ∥ damper elements whose
+//! deflection is a linear combination of coordinates and the handle input) is read from a model
+//! file, combined with an optional glove file, and assembled into M, C, K, k_in and c_in exactly as
+//! `docs/model.md` describes. From those come the frequency response of each body [`Site`]
+//! ([`Model::transmissibility`]), the natural frequencies and damping ratios ([`Model::modes`]),
+//! and the state-space form the time-domain simulator steps ([`Model::state_space`]).
+//!
+//! ```
+//! use havsim_model::{Model, Site};
+//! let bare = Model::for_glove("bare").unwrap();
+//! let t = bare.transmissibility(Site::Fingers, 12.0).unwrap();
+//! assert!(t.norm() > 1.0); // the first finger resonance
+//! ```
+
+mod assembly;
+mod error;
+pub mod file;
+pub mod modes;
+pub mod paper;
+mod state_space;
+
+use std::collections::BTreeMap;
+use std::fmt;
+use std::str::FromStr;
+
+use nalgebra::{Complex, DMatrix, DVector};
+
+pub use assembly::{Coordinate, Element, Matrices};
+pub use error::ModelError;
+pub use file::{BUILTIN_GLOVES, Glove, ModelFile, Parameter, Unit};
+pub use modes::Modes;
+pub use state_space::StateSpace;
+
+/// A place on the body (or glove) whose motion havsim reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Site {
+    /// Finger bones, z_f.
+    Fingers,
+    /// Palm bones, z_p (the paper's "wrist" plots).
+    Palm,
+    /// Forearm, z_fa.
+    Forearm,
+    /// Inner surface of the glove at the fingers (finger skin + glove mass m1), z_tf. Gloved only.
+    GloveFingers,
+    /// Inner surface of the glove at the palm (palm skin + glove mass m4), z_tp. Gloved only:
+    /// where the ISO 10819 palm adapter sits.
+    GlovePalm,
+}
+
+impl Site {
+    /// Every site, in report order.
+    pub const ALL: [Site; 5] = [
+        Site::Fingers,
+        Site::Palm,
+        Site::Forearm,
+        Site::GloveFingers,
+        Site::GlovePalm,
+    ];
+
+    /// The name users type and reports print.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Site::Fingers => "fingers",
+            Site::Palm => "palm",
+            Site::Forearm => "forearm",
+            Site::GloveFingers => "glove-fingers",
+            Site::GlovePalm => "glove-palm",
+        }
+    }
+}
+
+impl fmt::Display for Site {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl FromStr for Site {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Site, String> {
+        Site::ALL
+            .into_iter()
+            .find(|site| site.as_str() == s)
+            .ok_or_else(|| {
+                let names: Vec<&str> = Site::ALL.iter().map(|s| s.as_str()).collect();
+                format!("unknown site '{s}'; sites are {}", names.join(", "))
+            })
+    }
+}
+
+/// An assembled hand-arm model, bare or with one glove.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Model {
+    /// What reports call it: `bare` or the glove's name.
+    pub name: String,
+    /// The model file's name (e.g. `bent-arm`).
+    pub model_name: String,
+    /// The glove, if any.
+    pub glove: Option<Glove>,
+    /// Coordinates, in matrix order.
+    pub coordinates: Vec<Coordinate>,
+    /// Elements with their deflection vectors.
+    pub elements: Vec<Element>,
+    /// M, C, K, k_in, c_in.
+    pub matrices: Matrices,
+    /// Every parameter in effect (body and glove).
+    pub parameters: BTreeMap<String, Parameter>,
+}
+
+impl Model {
+    /// Assembles `file`'s bare network, or its gloved network with `glove`'s parameters.
+    pub fn build(file: &ModelFile, glove: Option<&Glove>) -> Result<Model, ModelError> {
+        let mut parameters = file.parameters.clone();
+        let network = match glove {
+            None => &file.bare,
+            Some(g) => {
+                let net = file.gloved.as_ref().ok_or_else(|| {
+                    ModelError::new(
+                        &file.file,
+                        None,
+                        "this model file has no [gloved] network, so it cannot take a glove",
+                    )
+                })?;
+                let used = used_parameters(net);
+                for (name, p) in &g.parameters {
+                    if parameters.contains_key(name) {
+                        return Err(ModelError::new(
+                            &g.file,
+                            Some(p.line),
+                            format!(
+                                "'{name}' is a body parameter of the model ({}); a glove file sets only glove parameters",
+                                file.file
+                            ),
+                        ));
+                    }
+                    if !used.contains(name.as_str()) {
+                        return Err(ModelError::new(
+                            &g.file,
+                            Some(p.line),
+                            format!(
+                                "unknown glove parameter '{name}': the gloved model uses none of that name (check the spelling)"
+                            ),
+                        ));
+                    }
+                    parameters.insert(name.clone(), p.clone());
+                }
+                net
+            }
+        };
+        let lookup = assembly::Lookup {
+            params: &parameters,
+            model_file: &file.file,
+            glove_file: glove.map(|g| g.file.as_str()),
+        };
+        let assembled = assembly::assemble(network, &lookup)?;
+        let model = Model {
+            name: glove.map_or_else(|| "bare".to_string(), |g| g.name.clone()),
+            model_name: file.name.clone(),
+            glove: glove.cloned(),
+            coordinates: assembled.coordinates,
+            elements: assembled.elements,
+            matrices: assembled.matrices,
+            parameters,
+        };
+        model.check_static_stability(&file.file)?;
+        Ok(model)
+    }
+
+    /// The built-in bent-arm model with a glove named as a user would: `bare`, `air-bladder`,
+    /// `gel-filled`, or the path of a glove file.
+    pub fn for_glove(spec: &str) -> Result<Model, ModelError> {
+        let glove = Glove::resolve(spec)?;
+        Model::build(&ModelFile::builtin(), glove.as_ref())
+    }
+
+    /// K must be positive definite (every coordinate held), else the model drifts statically.
+    fn check_static_stability(&self, file: &str) -> Result<(), ModelError> {
+        if self.matrices.k.clone().cholesky().is_none() {
+            return Err(ModelError::new(
+                file,
+                None,
+                "the stiffness matrix is not positive definite: some combination of coordinates is held by no spring (a rigid-body mode); check the elements",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Degrees of freedom.
+    pub fn dof(&self) -> usize {
+        self.coordinates.len()
+    }
+
+    /// The sites this model reports, in report order.
+    pub fn sites(&self) -> Vec<Site> {
+        Site::ALL
+            .into_iter()
+            .filter(|s| self.coordinate_of(*s).is_some())
+            .collect()
+    }
+
+    /// Index of the coordinate that reports `site`.
+    pub fn coordinate_of(&self, site: Site) -> Option<usize> {
+        self.coordinates.iter().position(|c| c.site == Some(site))
+    }
+
+    /// q(jω)/z_hh for every coordinate: `[K − ω²M + jωC]⁻¹ (k_in + jω c_in)` (paper eq. 3).
+    pub fn frequency_response(&self, freq_hz: f64) -> Option<DVector<Complex<f64>>> {
+        let w = 2.0 * std::f64::consts::PI * freq_hz;
+        let Matrices {
+            m,
+            c,
+            k,
+            k_in,
+            c_in,
+            ..
+        } = &self.matrices;
+        let n = self.dof();
+        let a = DMatrix::from_fn(n, n, |i, j| {
+            Complex::new(k[(i, j)] - w * w * m[(i, j)], w * c[(i, j)])
+        });
+        let rhs = DVector::from_fn(n, |i, _| Complex::new(k_in[i], w * c_in[i]));
+        a.lu().solve(&rhs)
+    }
+
+    /// Transmissibility T_site(jω) = z_site/z_hh (equal to a_site/a_hh), paper eq. 4.
+    /// `None` if the model has no such site.
+    pub fn transmissibility(&self, site: Site, freq_hz: f64) -> Option<Complex<f64>> {
+        let i = self.coordinate_of(site)?;
+        self.frequency_response(freq_hz).map(|q| q[i])
+    }
+
+    /// State space with the handle acceleration as input and the accelerations at `sites` as
+    /// outputs (`model.md`, "Transmissibility and the time-domain input").
+    pub fn state_space(&self, sites: &[Site]) -> Result<StateSpace, String> {
+        let rows = sites
+            .iter()
+            .map(|&s| {
+                self.coordinate_of(s)
+                    .ok_or_else(|| format!("the {} model has no site '{s}'", self.name))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(StateSpace::from_second_order(
+            &self.matrices,
+            &rows,
+            sites.to_vec(),
+        ))
+    }
+
+    /// Undamped and damped natural frequencies, damping ratios and the coordinate each mode moves
+    /// most.
+    pub fn modes(&self) -> Modes {
+        modes::modes(self)
+    }
+}
+
+fn used_parameters(net: &file::Network) -> std::collections::BTreeSet<&str> {
+    let mut used = std::collections::BTreeSet::new();
+    used.extend(net.handle_masses.iter().map(String::as_str));
+    for c in &net.coordinates {
+        used.extend(c.inertia.iter().map(String::as_str));
+    }
+    for e in &net.elements {
+        used.insert(e.k.as_str());
+        used.insert(e.c.as_str());
+        for (_, coef) in &e.deflection {
+            if let file::Coefficient::Parameter { name, .. } = coef {
+                used.insert(name.as_str());
+            }
+        }
+    }
+    used
+}
+
+#[cfg(test)]
+mod tests;

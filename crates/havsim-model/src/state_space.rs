@@ -56,3 +56,30 @@ impl StateSpace {
         Some((c * x).iter().copied().collect())
     }
 }
+
+impl StateSpace {
+    /// Builds (A, B, C) from second-order matrices; `rows` are the coordinate indices measured.
+    pub(crate) fn from_second_order(
+        mats: &crate::Matrices,
+        rows: &[usize],
+        outputs: Vec<Site>,
+    ) -> StateSpace {
+        let n = mats.m.nrows();
+        // M is diagonal and positive (checked at assembly), so its inverse is exact.
+        let m_inv = DMatrix::from_diagonal(&mats.m.diagonal().map(|m| 1.0 / m));
+        let mut a = DMatrix::zeros(2 * n, 2 * n);
+        a.view_mut((0, n), (n, n)).fill_with_identity();
+        a.view_mut((n, 0), (n, n)).copy_from(&(-(&m_inv * &mats.k)));
+        a.view_mut((n, n), (n, n)).copy_from(&(-(&m_inv * &mats.c)));
+        let b1 = &m_inv * &mats.c_in;
+        let b2 = &m_inv * (&mats.k_in - &mats.c * &b1);
+        let mut b = DVector::zeros(2 * n);
+        b.rows_mut(0, n).copy_from(&b1);
+        b.rows_mut(n, n).copy_from(&b2);
+        let mut c = DMatrix::zeros(rows.len(), 2 * n);
+        for (r, &i) in rows.iter().enumerate() {
+            c[(r, i)] = 1.0;
+        }
+        StateSpace { a, b, c, outputs }
+    }
+}

@@ -1,0 +1,542 @@
+//! Model and glove files: TOML, parsed with the line of every entry kept for error messages.
+//!
+//! The format is described in `docs/model.md` ("Model files", "Glove files") and in the comments
+//! of the built-in `data/bent-arm.toml`. Parsing checks what a file can get wrong on its own
+//! (syntax, units, negative or non-finite values, unknown coordinates in a deflection); checks
+//! that need a model and a glove together are in [`crate::Model::build`].
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::Deserialize;
+use toml::Spanned;
+
+use crate::error::{ModelError, line_of};
+
+/// The physical unit of a parameter, as written in a file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Unit {
+    /// kg: a translational mass.
+    Kilogram,
+    /// kg·m²: a rotational inertia.
+    KilogramMetreSquared,
+    /// m: a length (lever arm).
+    Metre,
+    /// N/m: a translational stiffness.
+    NewtonPerMetre,
+    /// N·s/m: a translational damping.
+    NewtonSecondPerMetre,
+    /// N·m/rad: a rotational stiffness.
+    NewtonMetrePerRadian,
+    /// N·m·s/rad: a rotational damping.
+    NewtonMetreSecondPerRadian,
+}
+
+impl Unit {
+    /// Every accepted spelling, normalised (spaces, `·` and `*` removed).
+    fn parse(text: &str) -> Option<Unit> {
+        let norm: String = text
+            .chars()
+            .filter(|c| !c.is_whitespace() && *c != '·' && *c != '*' && *c != '.')
+            .collect::<String>()
+            .replace('²', "^2");
+        Some(match norm.as_str() {
+            "kg" => Unit::Kilogram,
+            "kgm^2" | "kgm2" => Unit::KilogramMetreSquared,
+            "m" => Unit::Metre,
+            "N/m" => Unit::NewtonPerMetre,
+            "Ns/m" => Unit::NewtonSecondPerMetre,
+            "Nm/rad" => Unit::NewtonMetrePerRadian,
+            "Nms/rad" => Unit::NewtonMetreSecondPerRadian,
+            _ => return None,
+        })
+    }
+
+    /// The canonical spelling, as havsim prints it.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            Unit::Kilogram => "kg",
+            Unit::KilogramMetreSquared => "kg m^2",
+            Unit::Metre => "m",
+            Unit::NewtonPerMetre => "N/m",
+            Unit::NewtonSecondPerMetre => "N s/m",
+            Unit::NewtonMetrePerRadian => "N m/rad",
+            Unit::NewtonMetreSecondPerRadian => "N m s/rad",
+        }
+    }
+}
+
+/// One named parameter with its unit and where its value comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Parameter {
+    /// Value in `unit`.
+    pub value: f64,
+    /// Unit of `value`.
+    pub unit: Unit,
+    /// Where the value comes from (paper, table, assumption).
+    pub source: String,
+    /// File the parameter was read from.
+    pub file: String,
+    /// Line in that file.
+    pub line: usize,
+}
+
+/// A coordinate's kind: how it moves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CoordinateKind {
+    /// Displacement along z_h, m; inertia in kg.
+    Translation,
+    /// Rotation, rad; inertia in kg·m².
+    Rotation,
+}
+
+/// A coordinate of a network, as written in the file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CoordinateSpec {
+    /// Name used in deflections, e.g. `z_f`.
+    pub name: String,
+    /// Translation or rotation.
+    pub kind: CoordinateKind,
+    /// Parameter names whose sum is the coordinate's mass or inertia.
+    pub inertia: Vec<String>,
+    /// The body site this coordinate reports, if any.
+    pub site: Option<crate::Site>,
+    /// Line in the file.
+    pub line: usize,
+}
+
+/// A coefficient in a deflection: a number, or a (possibly negated) parameter.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Coefficient {
+    /// A plain number (dimensionless for a like-for-like term).
+    Number(f64),
+    /// `sign × parameter`, e.g. `-h`.
+    Parameter {
+        /// +1 or −1.
+        sign: f64,
+        /// Parameter name.
+        name: String,
+    },
+}
+
+/// An element (spring ∥ damper) of a network, as written in the file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ElementSpec {
+    /// Human-readable name, e.g. `wrist`.
+    pub name: String,
+    /// Stiffness parameter name.
+    pub k: String,
+    /// Damping parameter name.
+    pub c: String,
+    /// Deflection δ = Σ coefficient × coordinate; the key [`HANDLE`] stands for the handle input.
+    pub deflection: Vec<(String, Coefficient)>,
+    /// Line in the file.
+    pub line: usize,
+}
+
+/// The name of the prescribed handle displacement in deflections.
+pub const HANDLE: &str = "z_hh";
+
+/// One network: coordinates and elements.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Network {
+    /// Coordinates, in matrix order.
+    pub coordinates: Vec<CoordinateSpec>,
+    /// Elements.
+    pub elements: Vec<ElementSpec>,
+    /// Glove masses that ride on the handle (m2, m3): accepted in glove files, but they do not
+    /// enter the body's equations under a prescribed handle motion.
+    pub handle_masses: Vec<String>,
+}
+
+/// A parsed model file: body parameters and its bare and gloved networks.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelFile {
+    /// Where it was read from.
+    pub file: String,
+    /// Model name.
+    pub name: String,
+    /// One-line description.
+    pub description: String,
+    /// Body parameters.
+    pub parameters: BTreeMap<String, Parameter>,
+    /// The network without a glove.
+    pub bare: Network,
+    /// The network with a glove (uses glove parameters too).
+    pub gloved: Option<Network>,
+}
+
+/// A parsed glove file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Glove {
+    /// Where it was read from.
+    pub file: String,
+    /// Glove name, as reports show it.
+    pub name: String,
+    /// One-line description.
+    pub description: String,
+    /// Glove parameters (m1…m6, k4…k7, c4…c7 for the built-in gloved network).
+    pub parameters: BTreeMap<String, Parameter>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawModelFile {
+    model: RawHeader,
+    parameters: BTreeMap<Spanned<String>, Spanned<RawParameter>>,
+    bare: RawNetwork,
+    gloved: Option<RawNetwork>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawGloveFile {
+    glove: RawHeader,
+    parameters: BTreeMap<Spanned<String>, Spanned<RawParameter>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawHeader {
+    name: String,
+    #[serde(default)]
+    description: String,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawParameter {
+    value: f64,
+    unit: String,
+    #[serde(default)]
+    source: String,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawNetwork {
+    coordinates: Vec<Spanned<RawCoordinate>>,
+    elements: Vec<Spanned<RawElement>>,
+    #[serde(default)]
+    handle_masses: Vec<String>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCoordinate {
+    name: String,
+    kind: String,
+    inertia: Vec<String>,
+    site: Option<String>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawElement {
+    name: String,
+    k: String,
+    c: String,
+    deflection: BTreeMap<String, RawCoefficient>,
+}
+
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum RawCoefficient {
+    Number(f64),
+    Name(String),
+}
+
+fn toml_error(file: &str, text: &str, err: toml::de::Error) -> ModelError {
+    let line = err.span().map(|s| line_of(text, s.start));
+    ModelError::new(file, line, err.message().trim().to_string())
+}
+
+fn read_text(path: &Path) -> Result<String, ModelError> {
+    std::fs::read_to_string(path).map_err(|e| {
+        ModelError::new(
+            &path.display().to_string(),
+            None,
+            format!("cannot read the file: {e}"),
+        )
+    })
+}
+
+fn parse_parameters(
+    file: &str,
+    text: &str,
+    raw: BTreeMap<Spanned<String>, Spanned<RawParameter>>,
+) -> Result<BTreeMap<String, Parameter>, ModelError> {
+    let mut out = BTreeMap::new();
+    for (name, p) in raw {
+        let line = line_of(text, p.span().start);
+        let name = name.into_inner();
+        let p = p.into_inner();
+        let unit = Unit::parse(&p.unit).ok_or_else(|| {
+            ModelError::new(
+                file,
+                Some(line),
+                format!(
+                    "parameter '{name}': unknown unit '{}'; use one of kg, kg m^2, m, N/m, N s/m, N m/rad, N m s/rad",
+                    p.unit
+                ),
+            )
+        })?;
+        if !p.value.is_finite() {
+            return Err(ModelError::new(
+                file,
+                Some(line),
+                format!("parameter '{name}' is not a finite number"),
+            ));
+        }
+        if p.value < 0.0 {
+            return Err(ModelError::new(
+                file,
+                Some(line),
+                format!(
+                    "parameter '{name}' is negative ({} {}); masses, stiffnesses, dampings and lengths must be >= 0",
+                    p.value,
+                    unit.symbol()
+                ),
+            ));
+        }
+        out.insert(
+            name,
+            Parameter {
+                value: p.value,
+                unit,
+                source: p.source,
+                file: file.to_string(),
+                line,
+            },
+        );
+    }
+    Ok(out)
+}
+
+fn parse_network(file: &str, text: &str, raw: RawNetwork) -> Result<Network, ModelError> {
+    let mut coordinates = Vec::<CoordinateSpec>::new();
+    for c in raw.coordinates {
+        let line = line_of(text, c.span().start);
+        let c = c.into_inner();
+        if c.name == HANDLE {
+            return Err(ModelError::new(
+                file,
+                Some(line),
+                format!("'{HANDLE}' is the handle input, not a coordinate; rename the coordinate"),
+            ));
+        }
+        if coordinates.iter().any(|o| o.name == c.name) {
+            return Err(ModelError::new(
+                file,
+                Some(line),
+                format!("coordinate '{}' is defined twice", c.name),
+            ));
+        }
+        let kind = match c.kind.as_str() {
+            "translation" => CoordinateKind::Translation,
+            "rotation" => CoordinateKind::Rotation,
+            other => {
+                return Err(ModelError::new(
+                    file,
+                    Some(line),
+                    format!(
+                        "coordinate '{}': kind '{other}' is not 'translation' or 'rotation'",
+                        c.name
+                    ),
+                ));
+            }
+        };
+        if c.inertia.is_empty() {
+            return Err(ModelError::new(
+                file,
+                Some(line),
+                format!(
+                    "coordinate '{}' has no inertia; list the mass parameters it carries",
+                    c.name
+                ),
+            ));
+        }
+        let site = match c.site {
+            None => None,
+            Some(s) => Some(s.parse::<crate::Site>().map_err(|e| {
+                ModelError::new(file, Some(line), format!("coordinate '{}': {e}", c.name))
+            })?),
+        };
+        if let Some(site) = site
+            && coordinates.iter().any(|o| o.site == Some(site))
+        {
+            return Err(ModelError::new(
+                file,
+                Some(line),
+                format!("site '{site}' is given to two coordinates"),
+            ));
+        }
+        coordinates.push(CoordinateSpec {
+            name: c.name,
+            kind,
+            inertia: c.inertia,
+            site,
+            line,
+        });
+    }
+    let mut elements = Vec::new();
+    for e in raw.elements {
+        let line = line_of(text, e.span().start);
+        let e = e.into_inner();
+        if e.deflection.is_empty() {
+            return Err(ModelError::new(
+                file,
+                Some(line),
+                format!("element '{}' has an empty deflection", e.name),
+            ));
+        }
+        let mut deflection = Vec::new();
+        for (coord, coef) in e.deflection {
+            if coord != HANDLE && !coordinates.iter().any(|c| c.name == coord) {
+                let known: Vec<&str> = coordinates.iter().map(|c| c.name.as_str()).collect();
+                return Err(ModelError::new(
+                    file,
+                    Some(line),
+                    format!(
+                        "element '{}': unknown coordinate '{coord}' in its deflection (coordinates: {}, and {HANDLE} for the handle)",
+                        e.name,
+                        known.join(", ")
+                    ),
+                ));
+            }
+            let coef = match coef {
+                RawCoefficient::Number(v) if v.is_finite() => Coefficient::Number(v),
+                RawCoefficient::Number(_) => {
+                    return Err(ModelError::new(
+                        file,
+                        Some(line),
+                        format!(
+                            "element '{}': coefficient of '{coord}' is not finite",
+                            e.name
+                        ),
+                    ));
+                }
+                RawCoefficient::Name(n) => match n.strip_prefix('-') {
+                    Some(rest) => Coefficient::Parameter {
+                        sign: -1.0,
+                        name: rest.trim().to_string(),
+                    },
+                    None => Coefficient::Parameter {
+                        sign: 1.0,
+                        name: n.trim().to_string(),
+                    },
+                },
+            };
+            deflection.push((coord, coef));
+        }
+        elements.push(ElementSpec {
+            name: e.name,
+            k: e.k,
+            c: e.c,
+            deflection,
+            line,
+        });
+    }
+    Ok(Network {
+        coordinates,
+        elements,
+        handle_masses: raw.handle_masses,
+    })
+}
+
+impl ModelFile {
+    /// The built-in bent-arm model (`data/bent-arm.toml`, embedded in the binary).
+    pub fn builtin() -> ModelFile {
+        // The embedded file is checked by the crate's tests; failing here is a build defect.
+        match ModelFile::parse(
+            include_str!("../data/bent-arm.toml"),
+            "<built-in bent-arm.toml>",
+        ) {
+            Ok(m) => m,
+            Err(e) => panic!("the embedded model file is invalid: {e}"),
+        }
+    }
+
+    /// Reads and parses a model file.
+    pub fn from_path(path: &Path) -> Result<ModelFile, ModelError> {
+        let text = read_text(path)?;
+        ModelFile::parse(&text, &path.display().to_string())
+    }
+
+    /// Parses model-file text; `file` names it in errors.
+    pub fn parse(text: &str, file: &str) -> Result<ModelFile, ModelError> {
+        let raw: RawModelFile = toml::from_str(text).map_err(|e| toml_error(file, text, e))?;
+        let parameters = parse_parameters(file, text, raw.parameters)?;
+        let bare = parse_network(file, text, raw.bare)?;
+        let gloved = raw
+            .gloved
+            .map(|g| parse_network(file, text, g))
+            .transpose()?;
+        Ok(ModelFile {
+            file: file.to_string(),
+            name: raw.model.name,
+            description: raw.model.description,
+            parameters,
+            bare,
+            gloved,
+        })
+    }
+}
+
+/// Names of the gloves built into havsim, besides `bare`.
+pub const BUILTIN_GLOVES: &[&str] = &["air-bladder", "gel-filled"];
+
+impl Glove {
+    /// A built-in glove by name (`air-bladder`, `gel-filled`).
+    pub fn builtin(name: &str) -> Option<Glove> {
+        let text = match name {
+            "air-bladder" => include_str!("../data/gloves/air-bladder.toml"),
+            "gel-filled" => include_str!("../data/gloves/gel-filled.toml"),
+            _ => return None,
+        };
+        match Glove::parse(text, &format!("<built-in {name}.toml>")) {
+            Ok(g) => Some(g),
+            Err(e) => panic!("the embedded glove file is invalid: {e}"),
+        }
+    }
+
+    /// Reads and parses a glove file.
+    pub fn from_path(path: &Path) -> Result<Glove, ModelError> {
+        let text = read_text(path)?;
+        Glove::parse(&text, &path.display().to_string())
+    }
+
+    /// Parses glove-file text; `file` names it in errors.
+    pub fn parse(text: &str, file: &str) -> Result<Glove, ModelError> {
+        let raw: RawGloveFile = toml::from_str(text).map_err(|e| toml_error(file, text, e))?;
+        let parameters = parse_parameters(file, text, raw.parameters)?;
+        Ok(Glove {
+            file: file.to_string(),
+            name: raw.glove.name,
+            description: raw.glove.description,
+            parameters,
+        })
+    }
+
+    /// A glove from what a user typed: `bare` (no glove: `None`), a built-in name, or a path.
+    pub fn resolve(spec: &str) -> Result<Option<Glove>, ModelError> {
+        if spec == "bare" {
+            return Ok(None);
+        }
+        if let Some(g) = Glove::builtin(spec) {
+            return Ok(Some(g));
+        }
+        let path = Path::new(spec);
+        if path.exists() {
+            return Glove::from_path(path).map(Some);
+        }
+        Err(ModelError::new(
+            spec,
+            None,
+            format!(
+                "no such glove: not 'bare', not a built-in glove ({}), and no file of that name",
+                BUILTIN_GLOVES.join(", ")
+            ),
+        ))
+    }
+}
