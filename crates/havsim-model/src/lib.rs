@@ -275,3 +275,5 @@ fn used_parameters(net: &file::Network) -> std::collections::BTreeSet<&str> {
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod validation_tests;

@@ -1,0 +1,190 @@
+//! Bad model and glove files: each gets an error naming the file, the line and what is wrong.
+
+use crate::{Glove, Model, ModelError, ModelFile};
+
+const MODEL: &str = include_str!("../data/bent-arm.toml");
+const AIR: &str = include_str!("../data/gloves/air-bladder.toml");
+
+fn model_err(text: &str) -> ModelError {
+    match ModelFile::parse(text, "my-model.toml").and_then(|f| Model::build(&f, None)) {
+        Ok(_) => panic!("expected an error"),
+        Err(e) => e,
+    }
+}
+
+fn glove_err(text: &str) -> ModelError {
+    let file = ModelFile::builtin();
+    match Glove::parse(text, "my-glove.toml").and_then(|g| Model::build(&file, Some(&g))) {
+        Ok(_) => panic!("expected an error"),
+        Err(e) => e,
+    }
+}
+
+fn line_containing(text: &str, needle: &str) -> usize {
+    text.lines().position(|l| l.contains(needle)).unwrap() + 1
+}
+
+#[test]
+fn builtin_files_are_valid() {
+    for g in ["bare", "air-bladder", "gel-filled"] {
+        assert!(Model::for_glove(g).is_ok(), "{g}");
+    }
+}
+
+#[test]
+fn malformed_toml_names_file_and_line() {
+    let text = MODEL.replace("m_p  = { value = 0.466,", "m_p  = { value = 0.466");
+    let e = model_err(&text);
+    assert_eq!(e.file, "my-model.toml");
+    assert_eq!(
+        e.line,
+        Some(line_containing(&text, "m_p  = { value = 0.466"))
+    );
+    assert!(e.to_string().starts_with("my-model.toml:"), "{e}");
+}
+
+#[test]
+fn unknown_coordinate_in_a_deflection() {
+    let text = MODEL.replacen(
+        "deflection = { z_p = 1, z_fa = -1 }",
+        "deflection = { z_p = 1, z_wrist = -1 }",
+        1,
+    );
+    let e = model_err(&text);
+    assert!(e.message.contains("unknown coordinate 'z_wrist'"), "{e}");
+    assert_eq!(e.line, Some(line_containing(&text, "z_wrist")));
+}
+
+#[test]
+fn missing_parameter_in_the_model() {
+    let text = MODEL.replace(
+        "k_w  = { value = 13480,  unit = \"N/m\", source = \"Sabu 2022 Table 1: wrist\" }\n",
+        "",
+    );
+    let e = model_err(&text);
+    assert!(
+        e.message.contains("'k_w'") && e.message.contains("not defined"),
+        "{e}"
+    );
+    assert_eq!(e.line, Some(line_containing(&text, "name = \"wrist\"")));
+}
+
+#[test]
+fn missing_parameter_value_is_a_parse_error_with_line() {
+    let text = MODEL.replace("c3   = { value = 2.09,   unit", "c3   = { unit");
+    let e = model_err(&text);
+    assert!(e.message.contains("value"), "{e}");
+    assert_eq!(e.line, Some(line_containing(&text, "c3   = { unit")));
+}
+
+#[test]
+fn negative_parameter() {
+    let text = MODEL.replace("value = 4123,", "value = -4123,");
+    let e = model_err(&text);
+    assert!(e.message.contains("'k_e' is negative"), "{e}");
+    assert_eq!(e.line, Some(line_containing(&text, "-4123")));
+}
+
+#[test]
+fn zero_mass_makes_the_mass_matrix_singular() {
+    let text = MODEL.replace("value = 1.09,", "value = 0,");
+    let e = model_err(&text);
+    assert!(
+        e.message.contains("zero inertia") && e.message.contains("singular"),
+        "{e}"
+    );
+    assert_eq!(e.line, Some(line_containing(&text, "name = \"z_fa\"")));
+}
+
+#[test]
+fn unknown_and_wrong_units() {
+    let e = model_err(&MODEL.replace(
+        "value = 4123,   unit = \"N/m\"",
+        "value = 4123,   unit = \"N/mm\"",
+    ));
+    assert!(e.message.contains("unknown unit 'N/mm'"), "{e}");
+    let e = model_err(&MODEL.replace(
+        "value = 4123,   unit = \"N/m\"",
+        "value = 4123,   unit = \"N s/m\"",
+    ));
+    assert!(
+        e.message
+            .contains("'k_e' is used as a stiffness and must be in N/m"),
+        "{e}"
+    );
+}
+
+#[test]
+fn glove_missing_parameter_names_the_glove_file() {
+    let text: String = AIR
+        .lines()
+        .filter(|l| !l.starts_with("k6"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let e = glove_err(&text);
+    assert_eq!(e.file, "my-glove.toml");
+    assert!(e.message.contains("missing parameter 'k6'"), "{e}");
+}
+
+#[test]
+fn glove_unknown_parameter_is_caught() {
+    let text = format!("{AIR}k8 = {{ value = 1, unit = \"N/m\" }}\n");
+    let e = glove_err(&text);
+    assert!(e.message.contains("unknown glove parameter 'k8'"), "{e}");
+    assert_eq!(e.line, Some(line_containing(&text, "k8 =")));
+}
+
+#[test]
+fn glove_cannot_override_body_parameters() {
+    let text = format!("{AIR}k1 = {{ value = 1, unit = \"N/m\" }}\n");
+    let e = glove_err(&text);
+    assert!(e.message.contains("'k1' is a body parameter"), "{e}");
+}
+
+#[test]
+fn glove_zero_skin_mass_is_singular() {
+    // m_tp + m4 = 0.004 + 0 is fine; m1 = 0 with skin m_tf set to 0 in a model is not.
+    let text = MODEL.replace("m_tf = { value = 0.003,", "m_tf = { value = 0,");
+    let file = ModelFile::parse(&text, "my-model.toml").unwrap();
+    let glove = Glove::builtin("air-bladder").unwrap();
+    let e = Model::build(&file, Some(&glove)).unwrap_err();
+    assert!(e.message.contains("'z_tf' has zero inertia"), "{e}");
+}
+
+#[test]
+fn unknown_glove_name() {
+    let e = Glove::resolve("leather").unwrap_err();
+    assert!(
+        e.message.contains("no such glove") && e.message.contains("air-bladder"),
+        "{e}"
+    );
+}
+
+#[test]
+fn unreadable_glove_file() {
+    let dir = std::env::temp_dir().join(format!("havsim-model-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("bad.toml");
+    std::fs::write(&path, "[glove]\nname = 3\n").unwrap();
+    let e = Glove::resolve(path.to_str().unwrap()).unwrap_err();
+    assert_eq!(e.line, Some(2), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn coordinate_held_by_nothing_is_an_error() {
+    let text = MODEL.replacen(
+        "{ name = \"trunk rotation at pelvis\",    k = \"k_rb\", c = \"c_rb\", deflection = { theta_b = 1 } },\n]",
+        "]",
+        1,
+    );
+    // without the pelvis, theta_b is still held by the shoulder; K stays definite
+    assert!(
+        ModelFile::parse(&text, "x")
+            .and_then(|f| Model::build(&f, None))
+            .is_ok()
+    );
+    let text = MODEL.replacen("  { name = \"z_ua\",     kind = \"translation\", inertia = [\"m_ua\"] },\n", "  { name = \"z_ua\",     kind = \"translation\", inertia = [\"m_ua\"] },\n  { name = \"z_x\", kind = \"translation\", inertia = [\"m_ua\"] },\n", 1);
+    let e = model_err(&text);
+    assert!(e.message.contains("'z_x' is not held"), "{e}");
+}
