@@ -81,9 +81,14 @@ impl TestSpectrum {
     /// Scale c such that c·[`relative_psd`](Self::relative_psd) integrates over all frequencies
     /// to [`target_rms`](Self::target_rms)², (m/s²)²/Hz.
     pub fn psd_scale(self) -> f64 {
-        let (a, b) = (0.01, 1.0e6);
-        let total = log_integral(a, b, 20_001, |f| self.relative_psd(f));
-        self.target_rms().powi(2) / total
+        static SCALE: std::sync::OnceLock<[f64; 2]> = std::sync::OnceLock::new();
+        let scales = SCALE.get_or_init(|| {
+            TestSpectrum::ALL.map(|s| {
+                let total = log_integral(0.01, 1.0e6, 20_001, |f| s.relative_psd(f));
+                s.target_rms().powi(2) / total
+            })
+        });
+        scales[self as usize]
     }
 
     /// The absolute handle PSD, (m/s²)²/Hz, one-sided.
