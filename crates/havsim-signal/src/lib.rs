@@ -1,1 +1,559 @@
-//! havsim-signal
+//! # havsim-signal
+//!
+//! Tool-handle acceleration signals for havsim: streaming readers for WAV and CSV recordings
+//! (with the checks an occupational hygienist needs: units, scale, sample rate, clipping, DC
+//! offset, NaN, truncation), synthetic tool profiles ([`synth`]) and atomic writers
+//! ([`write`]).
+//!
+//! Everything is a [`SignalSource`]: the simulator pulls interleaved frames, in m/s², block by
+//! block, so memory never grows with the length of a recording (an 8-hour shift at 20 kHz is
+//! fine). [`read_all`] is a convenience for small signals and tests.
+//!
+//! ```no_run
+//! use havsim_signal::{open, ReadOptions, SignalSource};
+//! let opts = ReadOptions { scale: Some(490.3), ..ReadOptions::default() };
+//! let mut src = open(std::path::Path::new("grinder.wav"), &opts)?;
+//! let ch = src.info().channel_names.len();
+//! let mut buf = vec![0.0; 4096 * ch];
+//! loop {
+//!     let n = src.read_frames(&mut buf)?;
+//!     if n == 0 { break; }
+//!     // use buf[..n * ch]
+//! }
+//! for w in src.finish().warnings { eprintln!("warning: {w}"); }
+//! # Ok::<(), havsim_signal::SignalError>(())
+//! ```
+//!
+//! Formats, options, thresholds and the synthetic profiles are described in `docs/signals.md`.
+
+#![warn(missing_docs)]
+
+mod csv_in;
+mod dsp;
+mod error;
+mod stats;
+pub mod synth;
+mod wav;
+pub mod write;
+
+use std::fs::File;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+
+pub use csv_in::CsvSource;
+pub use dsp::tone_amplitude;
+pub use error::{SignalError, SignalWarning};
+pub use stats::{
+    ChannelStats, DC_OFFSET_FRACTION_OF_RMS, DC_OFFSET_MIN_MS2, MIN_SAMPLE_RATE_HZ,
+    RECOMMENDED_SAMPLE_RATE_HZ, SignalReport,
+};
+pub use wav::WavSource;
+
+/// Standard gravity g_n, m/s² (ISO 80000-3).
+pub const STANDARD_GRAVITY: f64 = 9.80665;
+
+/// Description of a signal, known when it is opened.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SignalInfo {
+    /// Where the signal comes from: the file path, or a description of the synthetic profile.
+    pub source: String,
+    /// Sample rate, Hz.
+    pub sample_rate_hz: f64,
+    /// One name per channel, in frame order ("x", "y", "z", "ch1", CSV headers ...).
+    pub channel_names: Vec<String>,
+    /// Number of frames when known in advance (WAV, synthetic), `None` for CSV.
+    pub frames: Option<u64>,
+    /// 0-based index of the channel that drives the model (the z_h axis).
+    pub drive_channel: usize,
+    /// 0-based indices of the x, y, z channels when three acceleration axes are present; then
+    /// a_hv = √(a_hwx² + a_hwy² + a_hwz²).
+    pub axes: Option<[usize; 3]>,
+    /// ISO 5349-2 factor (1.0 ..= 1.7) to estimate a_hv from the single drive axis when
+    /// [`SignalInfo::axes`] is `None`: a_hv = axis_factor · a_hw.
+    pub axis_factor: f64,
+    /// Informative notes on how the file was interpreted (e.g. which channel was chosen and why).
+    pub notes: Vec<String>,
+    /// Warnings known at open (e.g. a sample rate below 10 kHz); repeated in the final report.
+    pub warnings: Vec<SignalWarning>,
+}
+
+impl SignalInfo {
+    /// Number of channels (values per frame).
+    pub fn channels(&self) -> usize {
+        self.channel_names.len()
+    }
+
+    /// Duration in seconds when the frame count is known.
+    pub fn duration_s(&self) -> Option<f64> {
+        self.frames.map(|n| n as f64 / self.sample_rate_hz)
+    }
+}
+
+/// A streaming source of tool-handle acceleration: a file reader or a synthetic profile.
+pub trait SignalSource: Send {
+    /// Description of the signal.
+    fn info(&self) -> &SignalInfo;
+
+    /// Reads up to `out.len() / channels` frames into `out`, interleaved (all channels of frame
+    /// 0, then frame 1 ...), in m/s². Returns the number of frames written; 0 means the end.
+    /// `out` must have room for at least one frame.
+    fn read_frames(&mut self, out: &mut [f64]) -> Result<usize, SignalError>;
+
+    /// Statistics and warnings (clipping, DC offset, ...) over what was read so far. Call it
+    /// after the last `read_frames`.
+    fn finish(&mut self) -> SignalReport;
+}
+
+impl<T: SignalSource + ?Sized> SignalSource for Box<T> {
+    fn info(&self) -> &SignalInfo {
+        (**self).info()
+    }
+    fn read_frames(&mut self, out: &mut [f64]) -> Result<usize, SignalError> {
+        (**self).read_frames(out)
+    }
+    fn finish(&mut self) -> SignalReport {
+        (**self).finish()
+    }
+}
+
+/// Physical unit of the samples in a file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Units {
+    /// m/s² (the default).
+    #[default]
+    MetresPerSecondSquared,
+    /// Multiples of standard gravity, g_n = 9.80665 m/s².
+    StandardGravity,
+}
+
+impl Units {
+    /// m/s² per unit.
+    pub fn factor(self) -> f64 {
+        match self {
+            Units::MetresPerSecondSquared => 1.0,
+            Units::StandardGravity => STANDARD_GRAVITY,
+        }
+    }
+}
+
+impl FromStr for Units {
+    type Err = SignalError;
+    /// Accepts `m/s2`, `m/s^2`, `m/s²`, `ms2`, `ms-2`, `mps2` and `g` (case-insensitive).
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "m/s2" | "m/s^2" | "m/s²" | "ms2" | "ms-2" | "mps2" | "m s-2" => {
+                Ok(Units::MetresPerSecondSquared)
+            }
+            "g" | "gn" | "g_n" => Ok(Units::StandardGravity),
+            _ => Err(SignalError::InvalidOption {
+                name: "units".into(),
+                value: s.into(),
+                expected: "m/s2 or g".into(),
+            }),
+        }
+    }
+}
+
+/// How to interpret a file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReadOptions {
+    /// The drive channel (z_h), by name (case-insensitive) or by 1-based number ("3" = the third
+    /// channel; a channel literally named "3" wins over the number). `None`: the only channel;
+    /// with several, the z axis if x/y/z are recognised, else the last channel (z by
+    /// convention); a note says which.
+    pub channel: Option<String>,
+    /// Unit of float samples and CSV values, and of [`ReadOptions::scale`].
+    pub units: Units,
+    /// Acceleration (in `units`) at full scale. Required for integer WAV samples, which are
+    /// normalised to [−1, 1) and multiplied by it. For float WAV and CSV, when given, the values
+    /// are multiplied by it (full scale 1.0) and a note says so.
+    pub scale: Option<f64>,
+    /// Sample rate, Hz, for CSV files without a time column (overrides a
+    /// `# sample_rate_hz = ...` comment; a time column is then checked against it).
+    pub sample_rate_hz: Option<f64>,
+    /// ISO 5349-2 factor 1.0 ..= 1.7 applied to the single drive axis to estimate a_hv when
+    /// three axes are not present.
+    pub axis_factor: f64,
+}
+
+impl Default for ReadOptions {
+    fn default() -> Self {
+        ReadOptions {
+            channel: None,
+            units: Units::MetresPerSecondSquared,
+            scale: None,
+            sample_rate_hz: None,
+            axis_factor: 1.0,
+        }
+    }
+}
+
+impl ReadOptions {
+    /// Validates the numeric options.
+    pub fn validate(&self) -> Result<(), SignalError> {
+        if !(1.0..=1.7).contains(&self.axis_factor) {
+            return Err(SignalError::InvalidOption {
+                name: "axis factor".into(),
+                value: self.axis_factor.to_string(),
+                expected: "ISO 5349-2 allows 1.0 to 1.7 to estimate a_hv from one axis".into(),
+            });
+        }
+        if let Some(s) = self.scale
+            && !(s.is_finite() && s > 0.0)
+        {
+            return Err(SignalError::InvalidOption {
+                name: "scale".into(),
+                value: s.to_string(),
+                expected: "a positive acceleration at full scale".into(),
+            });
+        }
+        if let Some(fs) = self.sample_rate_hz
+            && !(fs.is_finite() && fs > 0.0)
+        {
+            return Err(SignalError::InvalidOption {
+                name: "sample rate".into(),
+                value: fs.to_string(),
+                expected: "a positive rate in Hz".into(),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Opens a recording as a streaming [`SignalSource`]: WAV when the content starts with a
+/// RIFF/WAVE header, CSV when it is text. A `.wav` name with other content is an error, as is
+/// binary content.
+pub fn open(path: &Path, opts: &ReadOptions) -> Result<Box<dyn SignalSource>, SignalError> {
+    opts.validate()?;
+    let mut head = [0u8; 512];
+    let n = {
+        let mut f = File::open(path).map_err(|e| io_err(path, e))?;
+        read_up_to(&mut f, &mut head).map_err(|e| io_err(path, e))?
+    };
+    let head = &head[..n];
+    if n == 0 {
+        return Err(SignalError::Empty {
+            path: path.into(),
+            what: "0 bytes".into(),
+        });
+    }
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase())
+        .unwrap_or_default();
+    if head.starts_with(b"RIFF") || head.starts_with(b"RF64") || head.starts_with(b"RIFX") {
+        return Ok(Box::new(WavSource::open(path, opts)?));
+    }
+    if ext == "wav" || ext == "wave" {
+        return Err(SignalError::BadWav {
+            path: path.into(),
+            detail: format!(
+                "it does not start with a RIFF header (first bytes {})",
+                hex_preview(head)
+            ),
+        });
+    }
+    if looks_like_text(head) {
+        return Ok(Box::new(CsvSource::open(path, opts)?));
+    }
+    Err(SignalError::UnknownFormat {
+        path: path.into(),
+        detail: format!("binary content, first bytes {}", hex_preview(head)),
+    })
+}
+
+fn read_up_to(f: &mut File, buf: &mut [u8]) -> std::io::Result<usize> {
+    let mut n = 0;
+    while n < buf.len() {
+        match f.read(&mut buf[n..]) {
+            Ok(0) => break,
+            Ok(k) => n += k,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(n)
+}
+
+fn looks_like_text(head: &[u8]) -> bool {
+    if head.contains(&0) {
+        return false;
+    }
+    // Allow a multi-byte UTF-8 character cut at the end of the sniffed block.
+    match std::str::from_utf8(head) {
+        Ok(_) => true,
+        Err(e) => e.error_len().is_none() && e.valid_up_to() + 4 > head.len(),
+    }
+}
+
+fn hex_preview(head: &[u8]) -> String {
+    head.iter()
+        .take(8)
+        .map(|b| format!("{b:02x}"))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+pub(crate) fn io_err(path: &Path, e: std::io::Error) -> SignalError {
+    SignalError::Io {
+        path: path.into(),
+        source: e,
+    }
+}
+
+/// Recognises axis names: `x`/`y`/`z`, names ending in `_x`/`-x`/` x`, and `ax`/`ay`/`az`,
+/// `accx`, ... (case-insensitive, a trailing unit in brackets ignored). Returns 0, 1, 2.
+pub fn axis_of(name: &str) -> Option<usize> {
+    let mut s = name.trim().to_ascii_lowercase();
+    if let Some(i) = s.find(['(', '[']) {
+        s.truncate(i);
+    }
+    let s = s.trim();
+    let last = s.chars().last()?;
+    let idx = match last {
+        'x' => 0,
+        'y' => 1,
+        'z' => 2,
+        _ => return None,
+    };
+    let stem = &s[..s.len() - 1];
+    let ok = stem.is_empty()
+        || stem.ends_with(['_', '-', ' ', '.'])
+        || matches!(stem, "a" | "acc" | "accel" | "acceleration");
+    ok.then_some(idx)
+}
+
+/// Chooses the drive channel and the axes; shared by the readers.
+pub(crate) fn choose_channels(
+    source_name: &str,
+    names: &[String],
+    wanted: Option<&str>,
+    notes: &mut Vec<String>,
+) -> Result<(usize, Option<[usize; 3]>), SignalError> {
+    let mut found: [Vec<usize>; 3] = [vec![], vec![], vec![]];
+    for (i, n) in names.iter().enumerate() {
+        if let Some(a) = axis_of(n) {
+            found[a].push(i);
+        }
+    }
+    let axes = if found.iter().all(|v| v.len() == 1) {
+        Some([found[0][0], found[1][0], found[2][0]])
+    } else {
+        if found.iter().any(|v| v.len() > 1) {
+            notes.push("several columns look like the same axis: a_hv uses the drive axis only, with the axis factor".into());
+        }
+        None
+    };
+    let drive = match wanted {
+        Some(w) => {
+            let w = w.trim();
+            if let Some(i) = names.iter().position(|n| n.trim().eq_ignore_ascii_case(w)) {
+                i
+            } else if let Ok(k) = w.parse::<usize>()
+                && (1..=names.len()).contains(&k)
+            {
+                k - 1
+            } else {
+                return Err(SignalError::NoSuchChannel {
+                    source_name: source_name.into(),
+                    wanted: w.into(),
+                    available: names
+                        .iter()
+                        .enumerate()
+                        .map(|(i, n)| format!("{} {n:?}", i + 1))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                });
+            }
+        }
+        None => {
+            if names.len() == 1 {
+                0
+            } else if let Some([_, _, z]) = axes {
+                notes.push(format!(
+                    "drive channel {} \"{}\": the z axis of the three recognised axes",
+                    z + 1,
+                    names[z]
+                ));
+                z
+            } else {
+                let i = names.len() - 1;
+                notes.push(format!(
+                    "drive channel {} \"{}\": the last channel, z by convention; choose another with --channel",
+                    i + 1,
+                    names[i]
+                ));
+                i
+            }
+        }
+    };
+    if let Some([x, y, z]) = axes {
+        notes.push(format!(
+            "three axes: x = \"{}\", y = \"{}\", z = \"{}\"; a_hv is their root sum of squares",
+            names[x], names[y], names[z]
+        ));
+    }
+    Ok((drive, axes))
+}
+
+/// A signal held in memory, interleaved, with its info and its report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Signal {
+    /// Description.
+    pub info: SignalInfo,
+    /// Interleaved frames, m/s².
+    pub data: Vec<f64>,
+    /// The source's final report.
+    pub report: SignalReport,
+}
+
+impl Signal {
+    /// Number of frames.
+    pub fn frames(&self) -> usize {
+        self.data.len() / self.info.channels().max(1)
+    }
+
+    /// One channel (0-based), m/s².
+    pub fn channel(&self, index: usize) -> Vec<f64> {
+        let c = self.info.channels();
+        self.data.iter().skip(index).step_by(c).copied().collect()
+    }
+
+    /// The drive channel, m/s².
+    pub fn drive(&self) -> Vec<f64> {
+        self.channel(self.info.drive_channel)
+    }
+}
+
+/// Reads a whole source into memory (for small signals and tests; the simulator streams).
+pub fn read_all(source: &mut dyn SignalSource) -> Result<Signal, SignalError> {
+    let info = source.info().clone();
+    let c = info.channels().max(1);
+    let mut data = Vec::with_capacity(info.frames.unwrap_or(0).min(1 << 24) as usize * c);
+    let mut buf = vec![0.0; 4096 * c];
+    loop {
+        let n = source.read_frames(&mut buf)?;
+        if n == 0 {
+            break;
+        }
+        data.extend_from_slice(&buf[..n * c]);
+    }
+    let report = source.finish();
+    Ok(Signal { info, data, report })
+}
+
+/// Opens a file and reads it whole: `open` + [`read_all`].
+pub fn read_file(path: &Path, opts: &ReadOptions) -> Result<Signal, SignalError> {
+    let mut s = open(path, opts)?;
+    read_all(&mut s)
+}
+
+/// A [`SignalSource`] over frames already in memory (tests, and signals computed elsewhere).
+#[derive(Debug, Clone)]
+pub struct MemorySource {
+    info: SignalInfo,
+    data: Vec<f64>,
+    pos: usize,
+    stats: stats::Stats,
+}
+
+impl MemorySource {
+    /// A source over `data` (interleaved, m/s²) described by `info`. Errors when `data` is not a
+    /// whole number of frames, holds a non-finite value, or the sample rate is below 2500 Hz.
+    pub fn new(mut info: SignalInfo, data: Vec<f64>) -> Result<Self, SignalError> {
+        let c = info.channels();
+        if c == 0 || !data.len().is_multiple_of(c) {
+            return Err(SignalError::Usage(format!(
+                "MemorySource: {} values are not a whole number of {c}-channel frames",
+                data.len()
+            )));
+        }
+        if let Some(w) = stats::check_sample_rate(&info.source, info.sample_rate_hz)?
+            && !info.warnings.contains(&w)
+        {
+            info.warnings.push(w);
+        }
+        if let Some(i) = data.iter().position(|x| !x.is_finite()) {
+            return Err(SignalError::NonFinite {
+                path: PathBuf::from(&info.source),
+                location: format!(
+                    "sample frame {} (t = {:.6} s), channel \"{}\"",
+                    i / c,
+                    (i / c) as f64 / info.sample_rate_hz,
+                    info.channel_names[i % c]
+                ),
+                value: data[i],
+            });
+        }
+        info.frames = Some((data.len() / c) as u64);
+        let stats = stats::Stats::new(&info.channel_names);
+        Ok(MemorySource {
+            info,
+            data,
+            pos: 0,
+            stats,
+        })
+    }
+
+    /// A one-channel source named `name` ("z") at `sample_rate_hz`.
+    pub fn mono(
+        source: &str,
+        sample_rate_hz: f64,
+        name: &str,
+        samples: Vec<f64>,
+    ) -> Result<Self, SignalError> {
+        MemorySource::new(
+            SignalInfo {
+                source: source.into(),
+                sample_rate_hz,
+                channel_names: vec![name.into()],
+                frames: None,
+                drive_channel: 0,
+                axes: None,
+                axis_factor: 1.0,
+                notes: vec![],
+                warnings: vec![],
+            },
+            samples,
+        )
+    }
+}
+
+impl SignalSource for MemorySource {
+    fn info(&self) -> &SignalInfo {
+        &self.info
+    }
+
+    fn read_frames(&mut self, out: &mut [f64]) -> Result<usize, SignalError> {
+        let c = self.info.channels();
+        let max = frames_fit(out.len(), c)?;
+        let left = (self.data.len() - self.pos) / c;
+        let n = max.min(left);
+        let src = &self.data[self.pos..self.pos + n * c];
+        out[..n * c].copy_from_slice(src);
+        for (i, &x) in src.iter().enumerate() {
+            self.stats.push(i % c, x);
+        }
+        self.pos += n * c;
+        self.stats.frames += n as u64;
+        Ok(n)
+    }
+
+    fn finish(&mut self) -> SignalReport {
+        self.stats
+            .report(self.info.sample_rate_hz, self.info.warnings.clone())
+    }
+}
+
+/// Frames that fit in a buffer of `len` values; error when not even one does.
+pub(crate) fn frames_fit(len: usize, channels: usize) -> Result<usize, SignalError> {
+    let n = len / channels.max(1);
+    if n == 0 {
+        return Err(SignalError::Usage(format!(
+            "read_frames needs room for at least one frame ({channels} values), got a buffer of {len}"
+        )));
+    }
+    Ok(n)
+}

@@ -1,0 +1,278 @@
+//! Errors and warnings of the readers, the synthesiser and the writers.
+//!
+//! Every error message names the file (or synthetic source), the place in it (line, sample frame,
+//! channel) where that makes sense, and says what to do about it.
+
+use std::fmt;
+use std::path::PathBuf;
+
+/// Everything that can go wrong while opening, reading, synthesising or writing a signal.
+///
+/// The messages are meant for end users (occupational hygienists): they name the file, the
+/// position (CSV line, WAV sample frame) and the fix.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SignalError {
+    /// The file could not be opened or read at the operating-system level.
+    #[error("cannot read {}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+
+    /// The file has no content at all (0 bytes), or no samples.
+    #[error("{} is empty: {what}; check that the logger finished writing the file and copy it again", path.display())]
+    Empty {
+        /// The file.
+        path: PathBuf,
+        /// What exactly is empty ("0 bytes", "no data rows", ...).
+        what: String,
+    },
+
+    /// The content is neither a RIFF/WAVE file nor a CSV text file.
+    #[error("{} is neither a WAV file (RIFF/WAVE header) nor a CSV text file: {detail}; export the recording from the logger software as WAV (PCM or 32-bit float) or CSV", path.display())]
+    UnknownFormat {
+        /// The file.
+        path: PathBuf,
+        /// What was seen instead.
+        detail: String,
+    },
+
+    /// The WAV header is malformed.
+    #[error("{} is not a valid WAV file: {detail}; re-export it from the logger software as PCM or 32-bit float WAV", path.display())]
+    BadWav {
+        /// The file.
+        path: PathBuf,
+        /// What the WAV parser reported.
+        detail: String,
+    },
+
+    /// The WAV file is valid but uses an encoding this reader does not support.
+    #[error("{} uses an unsupported WAV encoding: {detail}; convert it to 16/24/32-bit PCM or 32-bit float WAV (e.g. `sox in.wav -e floating-point -b 32 out.wav`)", path.display())]
+    UnsupportedWav {
+        /// The file.
+        path: PathBuf,
+        /// The encoding found.
+        detail: String,
+    },
+
+    /// The file ends before the number of samples its header announces.
+    #[error("{} is truncated: the header announces {expected_frames} sample frames but the data stops at frame {frame} (t = {time_s:.6} s); the copy is probably incomplete: copy the file from the logger again", path.display())]
+    Truncated {
+        /// The file.
+        path: PathBuf,
+        /// 0-based frame at which the data stopped.
+        frame: u64,
+        /// Time of that frame, s.
+        time_s: f64,
+        /// Frames announced by the header.
+        expected_frames: u64,
+    },
+
+    /// Integer samples have no physical unit: a scale is required.
+    #[error("{} holds {bits}-bit integer samples, which carry no physical unit: pass --scale A, the acceleration at integer full scale (in m/s², or in g with --units g), from the logger's calibration sheet; havsim never guesses a default", path.display())]
+    MissingScale {
+        /// The file.
+        path: PathBuf,
+        /// Bits per sample.
+        bits: u16,
+    },
+
+    /// A NaN or infinite sample.
+    #[error("{} has a non-finite value ({value}) at {location}; the recording is corrupt there: cut that part or re-export the file", path.display())]
+    NonFinite {
+        /// The file (or synthetic source).
+        path: PathBuf,
+        /// Where: "sample frame 12 (t = 0.000600 s), channel \"z\"" or "line 14, column \"z\"".
+        location: String,
+        /// The value as read.
+        value: f64,
+    },
+
+    /// A CSV cell that is not a number.
+    #[error("{}: line {line}, column \"{column}\": {text:?} is not a number; every cell of the time and acceleration columns must be a decimal number (use '.' as decimal separator)", path.display())]
+    NotANumber {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line number in the file (as an editor shows it).
+        line: u64,
+        /// The column header.
+        column: String,
+        /// The offending text.
+        text: String,
+    },
+
+    /// A structural CSV problem (wrong number of fields, bad quoting, invalid UTF-8 header ...).
+    #[error("{}: {}{detail}; fix the file so that every data row has one value per header column", path.display(), line.map(|l| format!("line {l}: ")).unwrap_or_default())]
+    BadCsv {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line, when known.
+        line: Option<u64>,
+        /// What is wrong.
+        detail: String,
+    },
+
+    /// The sample rate cannot be determined for a CSV file.
+    #[error("{} has no time column (time, time_s, t, time_ms) and no sample rate: add a time column, a comment line `# sample_rate_hz = 20000` before the header, or pass --sample-rate", path.display())]
+    NoSampleRate {
+        /// The file.
+        path: PathBuf,
+    },
+
+    /// The time column does not increase.
+    #[error("{}: line {line}: time {time_s} s is not after the previous row's {previous_s} s; rows must be in time order with no duplicates", path.display())]
+    TimeNotIncreasing {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line.
+        line: u64,
+        /// The time on that line, s.
+        time_s: f64,
+        /// The time on the previous data line, s.
+        previous_s: f64,
+    },
+
+    /// The time column is not uniformly sampled.
+    #[error("{}: line {line}: time step {step_s} s differs from the sampling period {period_s} s by more than the tolerance {tolerance_s} s (1 % of the period plus the rounding of the printed times); the data must be uniformly sampled: a gap means lost samples; resample the recording or split it at the gap", path.display())]
+    NonUniform {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line.
+        line: u64,
+        /// The step found, s.
+        step_s: f64,
+        /// The nominal period, s.
+        period_s: f64,
+        /// The tolerance, s.
+        tolerance_s: f64,
+    },
+
+    /// The sample rate is too low for the W_h weighting.
+    #[error(
+        "{source_name}: sample rate {sample_rate_hz} Hz is too low: W_h extends to 1.26 kHz (band limit f2 = 1258.9 Hz), which needs at least 2500 Hz (10 kHz or more recommended); record again at a higher rate"
+    )]
+    SampleRateTooLow {
+        /// The file or synthetic source.
+        source_name: String,
+        /// The rate found, Hz.
+        sample_rate_hz: f64,
+    },
+
+    /// A requested channel does not exist.
+    #[error(
+        "{source_name} has no channel {wanted:?}; channels are {available} (numbers are 1-based; names are matched case-insensitively)"
+    )]
+    NoSuchChannel {
+        /// The file.
+        source_name: String,
+        /// What was asked for.
+        wanted: String,
+        /// "1 \"x\", 2 \"y\", 3 \"z\"".
+        available: String,
+    },
+
+    /// An option or parameter value is out of range.
+    #[error("invalid {name} {value}: {expected}")]
+    InvalidOption {
+        /// The option ("axis factor", "scale", "rpm", ...).
+        name: String,
+        /// The value given.
+        value: String,
+        /// What is expected.
+        expected: String,
+    },
+
+    /// A bad call of the API (e.g. a buffer too small for one frame).
+    #[error("{0}")]
+    Usage(String),
+
+    /// The W_h weighting filter could not be set up (synthesiser scaling).
+    #[error("W_h weighting filter: {0}")]
+    Weighting(String),
+
+    /// Writing an output file failed.
+    #[error("cannot write {}: {detail}", path.display())]
+    Write {
+        /// The target file.
+        path: PathBuf,
+        /// What went wrong.
+        detail: String,
+    },
+}
+
+/// A condition that does not stop reading but that the user should know about.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum SignalWarning {
+    /// Sample rate below 10 kHz (but at least 2500 Hz): W_h near its upper band limit (1.26 kHz)
+    /// is represented by few samples per period, and digital W_h filters lose accuracy there.
+    LowSampleRate {
+        /// The rate, Hz.
+        sample_rate_hz: f64,
+    },
+    /// Runs of two or more consecutive samples at integer full scale (either rail) on one
+    /// channel: the logger's input range was exceeded and the r.m.s. is underestimated.
+    Clipping {
+        /// Channel name.
+        channel: String,
+        /// Samples inside such runs.
+        samples: u64,
+        /// Number of runs.
+        runs: u64,
+    },
+    /// |mean| > 10 % of the r.m.s. and > 0.5 m/s²: a DC offset (sensor offset, accelerometer
+    /// zero shift after shocks). W_h removes it, but it hints at a sensor problem.
+    DcOffset {
+        /// Channel name.
+        channel: String,
+        /// Mean, m/s².
+        mean: f64,
+        /// r.m.s. including the mean, m/s².
+        rms: f64,
+    },
+    /// The sample rate over the whole CSV file differs from the one estimated from its first
+    /// rows by more than 0.1 %.
+    SampleRateDrift {
+        /// Rate used (from the first rows), Hz.
+        nominal_hz: f64,
+        /// Rate over the whole file, Hz.
+        overall_hz: f64,
+    },
+    /// Anything else, as text.
+    Other(String),
+}
+
+impl fmt::Display for SignalWarning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SignalWarning::LowSampleRate { sample_rate_hz } => write!(
+                f,
+                "sample rate {sample_rate_hz} Hz is below 10 kHz: W_h up to 1.26 kHz is poorly resolved; record at 10 kHz or more for results within ISO 8041 tolerances"
+            ),
+            SignalWarning::Clipping {
+                channel,
+                samples,
+                runs,
+            } => write!(
+                f,
+                "channel \"{channel}\" clips: {samples} samples in {runs} runs at integer full scale; the logger's range was exceeded, so the r.m.s. is underestimated: record again with a larger range"
+            ),
+            SignalWarning::DcOffset { channel, mean, rms } => write!(
+                f,
+                "channel \"{channel}\" has a DC offset of {mean:.3} m/s² (r.m.s. {rms:.3} m/s²): check the accelerometer (DC shift after shocks, cable, mounting); W_h removes the offset itself"
+            ),
+            SignalWarning::SampleRateDrift {
+                nominal_hz,
+                overall_hz,
+            } => write!(
+                f,
+                "the sample rate over the whole file is {overall_hz:.3} Hz, not the {nominal_hz:.3} Hz of its first rows: the time column drifts; check the logger clock"
+            ),
+            SignalWarning::Other(s) => f.write_str(s),
+        }
+    }
+}

@@ -1,0 +1,353 @@
+//! Atomic, streaming writers: 32-bit float WAV (m/s², one channel per series) and CSV (time
+//! column + named columns).
+//!
+//! Both write to a temporary file in the target's directory (`.NAME.PID.N.tmp`) and rename it
+//! over the target in `finish()`, after flushing it to disk. A writer dropped without
+//! `finish()` (an error, a panic, Ctrl-C unwinding) removes its temporary file and leaves the
+//! target untouched.
+
+use std::fs::{self, File, OpenOptions};
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use crate::error::SignalError;
+use crate::{SignalReport, SignalSource};
+
+static COUNTER: AtomicU64 = AtomicU64::new(0);
+
+/// A temporary file next to the target, removed on drop unless committed.
+#[derive(Debug)]
+struct TempFile {
+    tmp: PathBuf,
+    target: PathBuf,
+    committed: bool,
+}
+
+impl TempFile {
+    fn create(target: &Path) -> Result<(Self, File), SignalError> {
+        let name = target
+            .file_name()
+            .ok_or_else(|| SignalError::Write {
+                path: target.into(),
+                detail: "the path has no file name".into(),
+            })?
+            .to_string_lossy()
+            .into_owned();
+        let dir = match target.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        loop {
+            let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+            let tmp = dir.join(format!(".{name}.{}.{n}.tmp", std::process::id()));
+            match OpenOptions::new().write(true).create_new(true).open(&tmp) {
+                Ok(f) => {
+                    return Ok((
+                        TempFile {
+                            tmp,
+                            target: target.into(),
+                            committed: false,
+                        },
+                        f,
+                    ));
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+                Err(e) => {
+                    return Err(SignalError::Write {
+                        path: target.into(),
+                        detail: format!("cannot create a temporary file in {}: {e}", dir.display()),
+                    });
+                }
+            }
+        }
+    }
+
+    fn commit(&mut self) -> Result<(), SignalError> {
+        let werr = |e: std::io::Error| SignalError::Write {
+            path: self.target.clone(),
+            detail: e.to_string(),
+        };
+        File::open(&self.tmp)
+            .and_then(|f| f.sync_all())
+            .map_err(werr)?;
+        fs::rename(&self.tmp, &self.target).map_err(werr)?;
+        self.committed = true;
+        Ok(())
+    }
+}
+
+impl Drop for TempFile {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = fs::remove_file(&self.tmp);
+        }
+    }
+}
+
+fn check_finite(path: &Path, frame: u64, channels: usize, data: &[f64]) -> Result<(), SignalError> {
+    if let Some(i) = data.iter().position(|x| !x.is_finite()) {
+        return Err(SignalError::Write {
+            path: path.into(),
+            detail: format!(
+                "non-finite value {} at frame {}, channel {}: refusing to write it",
+                data[i],
+                frame + (i / channels) as u64,
+                i % channels + 1
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// Streaming 32-bit IEEE-float WAV writer, values in m/s² (a WAV reader of havsim reads them
+/// back without a scale). WAV stores no channel names: 3 channels read back as x, y, z.
+pub struct WavWriter {
+    temp: TempFile,
+    writer: Option<hound::WavWriter<BufWriter<File>>>,
+    channels: usize,
+    frames: u64,
+}
+
+impl std::fmt::Debug for WavWriter {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("WavWriter")
+            .field("target", &self.temp.target)
+            .field("channels", &self.channels)
+            .field("frames", &self.frames)
+            .finish_non_exhaustive()
+    }
+}
+
+impl WavWriter {
+    /// Starts writing `path` with `channels` channels at `sample_rate_hz` (a whole number of
+    /// Hz: WAV stores an integer rate).
+    pub fn create(path: &Path, sample_rate_hz: f64, channels: usize) -> Result<Self, SignalError> {
+        let bad = |detail: String| SignalError::Write {
+            path: path.into(),
+            detail,
+        };
+        if !(1..=u16::MAX as usize).contains(&channels) {
+            return Err(bad(format!("{channels} channels (1 to 65535 allowed)")));
+        }
+        let fs = sample_rate_hz.round();
+        if !(fs >= 1.0 && fs <= u32::MAX as f64 && (fs - sample_rate_hz).abs() < 1e-6) {
+            return Err(bad(format!(
+                "sample rate {sample_rate_hz} Hz: WAV stores a whole number of Hz; resample or write CSV"
+            )));
+        }
+        let (temp, file) = TempFile::create(path)?;
+        let spec = hound::WavSpec {
+            channels: channels as u16,
+            sample_rate: fs as u32,
+            bits_per_sample: 32,
+            sample_format: hound::SampleFormat::Float,
+        };
+        let writer = hound::WavWriter::new(BufWriter::with_capacity(1 << 16, file), spec)
+            .map_err(|e| bad(e.to_string()))?;
+        Ok(WavWriter {
+            temp,
+            writer: Some(writer),
+            channels,
+            frames: 0,
+        })
+    }
+
+    /// Appends interleaved frames (m/s²); `data.len()` must be a multiple of the channel count.
+    pub fn write_frames(&mut self, data: &[f64]) -> Result<(), SignalError> {
+        let path = self.temp.target.clone();
+        if !data.len().is_multiple_of(self.channels) {
+            return Err(SignalError::Usage(format!(
+                "write_frames: {} values are not whole {}-channel frames",
+                data.len(),
+                self.channels
+            )));
+        }
+        check_finite(&path, self.frames, self.channels, data)?;
+        let w = self
+            .writer
+            .as_mut()
+            .ok_or_else(|| SignalError::Usage("writer already finished".into()))?;
+        for &x in data {
+            w.write_sample(x as f32).map_err(|e| SignalError::Write {
+                path: path.clone(),
+                detail: match e {
+                    hound::Error::TooWide => {
+                        "the WAV would exceed 4 GB: write CSV or split the signal".into()
+                    }
+                    e => e.to_string(),
+                },
+            })?;
+        }
+        self.frames += (data.len() / self.channels) as u64;
+        Ok(())
+    }
+
+    /// Finalises the header, flushes to disk and renames the file over the target.
+    pub fn finish(mut self) -> Result<(), SignalError> {
+        let path = self.temp.target.clone();
+        if let Some(w) = self.writer.take() {
+            w.finalize().map_err(|e| SignalError::Write {
+                path: path.clone(),
+                detail: e.to_string(),
+            })?;
+        }
+        self.temp.commit()
+    }
+}
+
+/// Streaming CSV writer: a `# sample_rate_hz = ...` comment, a header `time_s,NAME...`, then
+/// one row per frame with t = i / fs in seconds and the values in m/s² (shortest text that
+/// reads back to the same f64).
+#[derive(Debug)]
+pub struct CsvWriter {
+    temp: TempFile,
+    out: BufWriter<File>,
+    channels: usize,
+    sample_rate_hz: f64,
+    frames: u64,
+}
+
+impl CsvWriter {
+    /// Starts writing `path` with one column per name at `sample_rate_hz`.
+    pub fn create(path: &Path, sample_rate_hz: f64, names: &[&str]) -> Result<Self, SignalError> {
+        let bad = |detail: String| SignalError::Write {
+            path: path.into(),
+            detail,
+        };
+        if names.is_empty() {
+            return Err(bad("no columns".into()));
+        }
+        if !(sample_rate_hz.is_finite() && sample_rate_hz > 0.0) {
+            return Err(bad(format!("sample rate {sample_rate_hz} Hz")));
+        }
+        for n in names {
+            if n.is_empty() || n.contains([',', '"', '\n', '\r', '#']) {
+                return Err(bad(format!(
+                    "column name {n:?}: names must be non-empty, without commas, quotes, '#' or line breaks"
+                )));
+            }
+        }
+        let (temp, file) = TempFile::create(path)?;
+        let mut out = BufWriter::with_capacity(1 << 16, file);
+        let werr = |e: std::io::Error| SignalError::Write {
+            path: path.into(),
+            detail: e.to_string(),
+        };
+        writeln!(out, "# sample_rate_hz = {sample_rate_hz}").map_err(werr)?;
+        write!(out, "time_s").map_err(werr)?;
+        for n in names {
+            write!(out, ",{n}").map_err(werr)?;
+        }
+        writeln!(out).map_err(werr)?;
+        Ok(CsvWriter {
+            temp,
+            out,
+            channels: names.len(),
+            sample_rate_hz,
+            frames: 0,
+        })
+    }
+
+    /// Appends interleaved frames (m/s²).
+    pub fn write_frames(&mut self, data: &[f64]) -> Result<(), SignalError> {
+        if !data.len().is_multiple_of(self.channels) {
+            return Err(SignalError::Usage(format!(
+                "write_frames: {} values are not whole {}-channel frames",
+                data.len(),
+                self.channels
+            )));
+        }
+        let path = self.temp.target.clone();
+        check_finite(&path, self.frames, self.channels, data)?;
+        let werr = |e: std::io::Error| SignalError::Write {
+            path: path.clone(),
+            detail: e.to_string(),
+        };
+        for frame in data.chunks_exact(self.channels) {
+            let t = self.frames as f64 / self.sample_rate_hz;
+            write!(self.out, "{t}").map_err(werr)?;
+            for &x in frame {
+                if x != 0.0 && x.abs() < 1e-6 {
+                    write!(self.out, ",{x:e}").map_err(werr)?;
+                } else {
+                    write!(self.out, ",{x}").map_err(werr)?;
+                }
+            }
+            writeln!(self.out).map_err(werr)?;
+            self.frames += 1;
+        }
+        Ok(())
+    }
+
+    /// Flushes to disk and renames the file over the target.
+    pub fn finish(mut self) -> Result<(), SignalError> {
+        self.out.flush().map_err(|e| SignalError::Write {
+            path: self.temp.target.clone(),
+            detail: e.to_string(),
+        })?;
+        self.temp.commit()
+    }
+}
+
+/// Output format for [`write_source`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// 32-bit float WAV.
+    Wav,
+    /// CSV with a time column.
+    Csv,
+}
+
+impl Format {
+    /// From the file extension: `.csv` (and `.txt`) → CSV, anything else → WAV.
+    pub fn from_path(path: &Path) -> Format {
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(|e| e.to_ascii_lowercase())
+            .as_deref()
+        {
+            Some("csv") | Some("txt") => Format::Csv,
+            _ => Format::Wav,
+        }
+    }
+}
+
+/// Streams a whole source into `path` (all channels) in `format`, atomically; returns the
+/// source's report.
+pub fn write_source(
+    source: &mut dyn SignalSource,
+    path: &Path,
+    format: Format,
+) -> Result<SignalReport, SignalError> {
+    let info = source.info().clone();
+    let c = info.channels();
+    let mut buf = vec![0.0; 4096 * c.max(1)];
+    match format {
+        Format::Wav => {
+            let mut w = WavWriter::create(path, info.sample_rate_hz, c)?;
+            loop {
+                let n = source.read_frames(&mut buf)?;
+                if n == 0 {
+                    break;
+                }
+                w.write_frames(&buf[..n * c])?;
+            }
+            w.finish()?;
+        }
+        Format::Csv => {
+            let names: Vec<&str> = info.channel_names.iter().map(|s| s.as_str()).collect();
+            let mut w = CsvWriter::create(path, info.sample_rate_hz, &names)?;
+            loop {
+                let n = source.read_frames(&mut buf)?;
+                if n == 0 {
+                    break;
+                }
+                w.write_frames(&buf[..n * c])?;
+            }
+            w.finish()?;
+        }
+    }
+    Ok(source.finish())
+}
