@@ -260,3 +260,27 @@ fn rejects_bad_sample_rates_with_clear_message() {
 fn filter_state_is_small() {
     assert!(std::mem::size_of::<WeightingFilter>() <= 256);
 }
+
+#[test]
+fn phase_differs_from_analog_by_a_pure_time_shift() {
+    // The digital phase leads the analog by an almost constant time advance (≈ 1.05 samples),
+    // which changes no metric: after removing it the phase is within 1° at every centre.
+    for fs in [10_000.0, 20_000.0, 48_000.0] {
+        let filt = WeightingFilter::new(Weighting::Wh, fs).unwrap();
+        let phase_err = |f: f64| {
+            let (a, b) = filt.digital_response(f);
+            let (c, d) = analog_response(Weighting::Wh, f);
+            (b.atan2(a) - d.atan2(c) + PI).rem_euclid(2.0 * PI) - PI
+        };
+        let advance_s = phase_err(100.0) / (2.0 * PI * 100.0);
+        let samples = advance_s * fs;
+        assert!(samples > 0.9 && samples < 1.2, "fs {fs}: {samples} samples");
+        for f in centres() {
+            let resid = (phase_err(f) - 2.0 * PI * f * advance_s).to_degrees();
+            assert!(
+                resid.abs() < 1.0,
+                "fs {fs} at {f:.1} Hz: residual {resid:.3}°"
+            );
+        }
+    }
+}
