@@ -35,7 +35,7 @@ pub fn daily_exposure(tools: &[(f64, f64)]) -> f64 {
     (tools.iter().map(|&(a, t)| a * a * t).sum::<f64>() / T0_H).sqrt()
 }
 
-/// HSE exposure points = (a_hv/2.5)²·(T/8 h)·100 = 2·a_hv²·T[h]. 100 points is the EAV,
+/// HSE exposure points = (a_hv/2.5)²·(T/8 h)·100 = 2·a_hv²·T, with T in hours. 100 points is the EAV,
 /// 400 points the ELV; points of several tools add. E.g. 5 m/s² for 3 h is 150 points.
 pub fn points(a_hv: f64, duration_h: f64) -> f64 {
     (a_hv / EAV).powi(2) * (duration_h / T0_H) * 100.0

@@ -229,9 +229,12 @@ fn mag2_weighting_stage(f: f64) -> f64 {
 /// Streaming digital realisation of a [`Weighting`] at a fixed sample rate.
 ///
 /// A cascade of second-order sections, processed in place: the band-limiting high-pass H_h
-/// (bilinear, pre-warped at f1), the band-limiting low-pass H_l and, for [`Weighting::Wh`],
-/// the weighting stage H_t (both magnitude-matched second-order sections: exact pole mapping
-/// and a numerator matched to the analog magnitude at DC, Nyquist and one mid frequency).
+/// (bilinear, pre-warped at f1), the band-limiting low-pass H_l (magnitude-matched section:
+/// exact pole mapping, numerator matched to the analog magnitude at DC, Nyquist and f2) and,
+/// for [`Weighting::Wh`], the weighting stage H_t (matched-z poles and zero plus a correction
+/// zero that makes the 1/f slope exact). At every fs ≥ 10 kHz the magnitude is within 0.05 %
+/// of [`analog_magnitude`] at every one-third-octave centre 6.3–1250 Hz; the phase differs by
+/// an almost pure time advance of ≈ 1.05 samples, which changes no metric.
 /// See `docs/iso.md` for the measured accuracy. The state is a few `f64`s; `process` never
 /// allocates, and splitting a signal into blocks of any size gives bit-identical output.
 #[derive(Debug, Clone)]

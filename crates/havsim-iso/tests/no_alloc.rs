@@ -1,0 +1,51 @@
+//! The hot loops allocate nothing (counted with a global allocator).
+
+use havsim_iso::metrics::SiteMeter;
+use havsim_iso::{Weighting, WeightingFilter};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+}
+
+#[global_allocator]
+static A: Counting = Counting;
+
+#[test]
+fn process_does_not_allocate() {
+    let fs = 10_000.0;
+    let x: Vec<f64> = (0..300_000)
+        .map(|i| ((i % 97) as f64 - 48.0) / 10.0)
+        .collect();
+    let mut y = x.clone();
+    let mut filt = WeightingFilter::new(Weighting::Wh, fs).unwrap();
+    let mut with_bands = SiteMeter::new(fs, 1.0).unwrap();
+    let mut plain = SiteMeter::without_bands(fs, 1.0).unwrap();
+    // Everything is built; from here on nothing may allocate (several Welch segments pass).
+    let before = ALLOCS.load(Ordering::SeqCst);
+    for c in y.chunks_mut(1000) {
+        filt.process(c);
+    }
+    for c in x.chunks(777) {
+        with_bands.process(c);
+        plain.process(c);
+    }
+    let after = ALLOCS.load(Ordering::SeqCst);
+    assert_eq!(
+        after,
+        before,
+        "process() allocated {} times",
+        after - before
+    );
+    assert!(with_bands.finish().bands.len() == 24);
+}
