@@ -30,7 +30,7 @@ pub fn resonance_estimates(model: &Model) -> Vec<Estimate> {
         if gloved {
             if let (Some(k7), Some(m5)) = (p("k7"), p("m5")) {
                 out.push(Estimate {
-                    label: "fingers (eq. 8, gloved)",
+                    label: "fingers (eq. 7, gloved)",
                     formula: "sqrt((k1+k3+k7)/(m_f+m5))/2pi",
                     freq_hz: f_hz(k1 + k3 + k7, m_f + m5),
                 });
@@ -54,7 +54,7 @@ pub fn resonance_estimates(model: &Model) -> Vec<Estimate> {
             }
         } else {
             out.push(Estimate {
-                label: "palm (eq. 7)",
+                label: "palm (eq. 8)",
                 formula: "sqrt((k2+k3+k_w)/m_p)/2pi",
                 freq_hz: f_hz(k2 + k3 + k_w, m_p),
             });

@@ -1,0 +1,39 @@
+//! Choosing the models a job runs: the bare hand and each glove.
+
+use std::path::Path;
+
+use havsim_model::{Glove, Model, ModelError, ModelFile};
+
+/// What a job runs when the user names no glove: the bare hand and both built-in gloves.
+pub const DEFAULT_GLOVES: &[&str] = &["bare", "air-bladder", "gel-filled"];
+
+/// Builds one model per glove spec (`bare`, a built-in glove name, or a glove file), from the
+/// built-in bent-arm model or from `model_file`. An empty `gloves` means [`DEFAULT_GLOVES`].
+pub fn load_models(model_file: Option<&Path>, gloves: &[String]) -> Result<Vec<Model>, ModelError> {
+    let file = match model_file {
+        Some(p) => ModelFile::from_path(p)?,
+        None => ModelFile::builtin(),
+    };
+    let specs: Vec<String> = if gloves.is_empty() {
+        DEFAULT_GLOVES.iter().map(|s| s.to_string()).collect()
+    } else {
+        gloves.to_vec()
+    };
+    let mut models: Vec<Model> = Vec::with_capacity(specs.len());
+    for spec in &specs {
+        let glove = Glove::resolve(spec)?;
+        let model = Model::build(&file, glove.as_ref())?;
+        if models.iter().any(|m| m.name == model.name) {
+            return Err(ModelError {
+                file: spec.clone(),
+                line: None,
+                message: format!(
+                    "glove '{}' is named twice; name each glove once",
+                    model.name
+                ),
+            });
+        }
+        models.push(model);
+    }
+    Ok(models)
+}

@@ -1,0 +1,114 @@
+//! Transmissibility in the frequency domain: T_site(jω) for each model, site and frequency.
+
+use havsim_model::{Model, Site};
+use serde::Serialize;
+
+/// One value of the frequency response.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TransmissibilityPoint {
+    /// Model name: `bare` or the glove's.
+    pub glove: String,
+    /// Site name.
+    pub site: String,
+    /// Frequency, Hz.
+    pub freq_hz: f64,
+    /// |T_site(j2πf)|, dimensionless (site acceleration over handle acceleration).
+    pub magnitude: f64,
+    /// arg T_site, degrees, in (−180, 180].
+    pub phase_deg: f64,
+}
+
+/// `points` frequencies spaced logarithmically from `fmin_hz` to `fmax_hz` inclusive.
+pub fn log_sweep(fmin_hz: f64, fmax_hz: f64, points: usize) -> Result<Vec<f64>, String> {
+    if !(fmin_hz.is_finite() && fmin_hz > 0.0) {
+        return Err(format!("--fmin must be a frequency > 0 Hz, not {fmin_hz}"));
+    }
+    if !(fmax_hz.is_finite() && fmax_hz > fmin_hz) {
+        return Err(format!(
+            "--fmax ({fmax_hz} Hz) must be above --fmin ({fmin_hz} Hz)"
+        ));
+    }
+    if points < 2 {
+        return Err("--points must be at least 2".to_string());
+    }
+    let ratio = (fmax_hz / fmin_hz).ln();
+    Ok((0..points)
+        .map(|i| fmin_hz * (ratio * i as f64 / (points - 1) as f64).exp())
+        .collect())
+}
+
+/// The default sweep: 2–2000 Hz, logarithmic, 301 points (100 per decade).
+pub fn default_sweep() -> Vec<f64> {
+    log_sweep(2.0, 2000.0, 301).unwrap_or_default()
+}
+
+/// T_site for every model × site × frequency, in that nesting order. Sites a model lacks
+/// (the glove surfaces on the bare hand) are skipped for it.
+pub fn transmissibility(
+    models: &[Model],
+    sites: &[Site],
+    freqs_hz: &[f64],
+) -> Vec<TransmissibilityPoint> {
+    let mut out = Vec::with_capacity(models.len() * sites.len() * freqs_hz.len());
+    for model in models {
+        let responses: Vec<_> = freqs_hz
+            .iter()
+            .map(|&f| model.frequency_response(f))
+            .collect();
+        for &site in sites {
+            let Some(i) = model.coordinate_of(site) else {
+                continue;
+            };
+            for (&f, q) in freqs_hz.iter().zip(&responses) {
+                let Some(q) = q else { continue };
+                out.push(TransmissibilityPoint {
+                    glove: model.name.clone(),
+                    site: site.to_string(),
+                    freq_hz: f,
+                    magnitude: q[i].norm(),
+                    phase_deg: q[i].arg().to_degrees(),
+                });
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::load_models;
+
+    #[test]
+    fn log_sweep_spans_the_range() {
+        let f = log_sweep(2.0, 2000.0, 4).unwrap();
+        let want = [2.0, 20.0, 200.0, 2000.0];
+        for (a, b) in f.iter().zip(want) {
+            assert!((a - b).abs() < 1e-9 * b);
+        }
+        assert!(log_sweep(0.0, 10.0, 5).is_err());
+        assert!(log_sweep(10.0, 5.0, 5).is_err());
+        assert!(log_sweep(1.0, 5.0, 1).is_err());
+    }
+
+    #[test]
+    fn rows_skip_sites_a_model_lacks() {
+        let models = load_models(None, &[]).unwrap();
+        let rows = transmissibility(&models, &Site::ALL, &[12.0, 145.0]);
+        // bare: 3 sites; each glove: 5 sites
+        assert_eq!(rows.len(), (3 + 5 + 5) * 2);
+        let r = &rows[0];
+        assert_eq!(
+            (r.glove.as_str(), r.site.as_str(), r.freq_hz),
+            ("bare", "fingers", 12.0)
+        );
+        let t = models[0].transmissibility(Site::Fingers, 12.0).unwrap();
+        assert_eq!(r.magnitude, t.norm());
+    }
+
+    #[test]
+    fn duplicate_glove_is_an_error() {
+        let e = load_models(None, &["bare".into(), "bare".into()]).unwrap_err();
+        assert!(e.message.contains("named twice"));
+    }
+}
