@@ -295,6 +295,21 @@ impl CsvSource {
             });
         }
 
+        // Time order first: a duplicate row would spoil the rate estimate.
+        if time_col.is_some() {
+            for r in 1..rows {
+                let (tp, t) = (src.ahead[(r - 1) * stride + 1], src.ahead[r * stride + 1]);
+                if t <= tp {
+                    return Err(SignalError::TimeNotIncreasing {
+                        path: path.into(),
+                        line: src.ahead[r * stride] as u64,
+                        time_s: t,
+                        previous_s: tp,
+                    });
+                }
+            }
+        }
+
         // Sample rate.
         let fs = if let Some(fs) = opts.sample_rate_hz {
             notes.push(format!("sample rate {fs} Hz from the options"));
@@ -571,5 +586,198 @@ impl CsvSource {
         }
         self.stats.frames += 1;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::testutil::*;
+    use crate::{ReadOptions, SignalError, SignalWarning, Units, open, read_file};
+
+    fn rd(text: &str) -> Result<crate::Signal, SignalError> {
+        let d = tempfile::tempdir().unwrap();
+        let p = file(d.path(), "a.csv", text);
+        read_file(&p, &ReadOptions::default())
+    }
+
+    #[test]
+    fn time_column_and_one_axis() {
+        let text = csv_text(20_000.0, &["z"], 3000, |i, _| (i as f64 * 0.01).sin());
+        let sig = rd(&text).unwrap();
+        assert_eq!(sig.info.sample_rate_hz, 20_000.0, "{:?}", sig.info.notes);
+        assert_eq!(sig.info.channel_names, vec!["z"]);
+        assert_eq!(sig.info.axes, None);
+        assert_eq!(sig.frames(), 3000);
+        for (i, &x) in sig.data.iter().enumerate() {
+            assert_eq!(x, (i as f64 * 0.01).sin());
+        }
+        assert!(sig.report.warnings.is_empty(), "{:?}", sig.report.warnings);
+    }
+
+    #[test]
+    fn three_axes_recognised_in_several_spellings() {
+        for names in [
+            ["x", "y", "z"],
+            ["acc_x", "acc_y", "acc_z"],
+            ["ax", "ay", "az"],
+            ["X [m/s2]", "Y [m/s2]", "Z [m/s2]"],
+        ] {
+            let text = csv_text(10_000.0, &names, 10, |i, c| (i * 3 + c) as f64);
+            let sig = rd(&text).unwrap();
+            assert_eq!(sig.info.axes, Some([0, 1, 2]), "{names:?}");
+            assert_eq!(sig.info.drive_channel, 2);
+            assert_eq!(
+                sig.drive(),
+                (0..10).map(|i| (i * 3 + 2) as f64).collect::<Vec<_>>()
+            );
+        }
+        // Axes in another order, plus an extra column.
+        let text = csv_text(10_000.0, &["z", "force", "x", "y"], 5, |_, c| c as f64);
+        let sig = rd(&text).unwrap();
+        assert_eq!(sig.info.axes, Some([2, 3, 0]));
+        assert_eq!(sig.info.drive_channel, 0);
+    }
+
+    #[test]
+    fn sample_rate_from_options_or_comment() {
+        let d = tempfile::tempdir().unwrap();
+        let p = file(d.path(), "n.csv", "z\n1\n2\n3\n");
+        let e = open(&p, &ReadOptions::default()).err().unwrap();
+        assert!(matches!(e, SignalError::NoSampleRate { .. }));
+        assert!(e.to_string().contains("--sample-rate"), "{e}");
+        let o = ReadOptions {
+            sample_rate_hz: Some(12_800.0),
+            ..ReadOptions::default()
+        };
+        let sig = read_file(&p, &o).unwrap();
+        assert_eq!(sig.info.sample_rate_hz, 12_800.0);
+        assert_eq!(sig.data, vec![1.0, 2.0, 3.0]);
+        let p = file(
+            d.path(),
+            "c.csv",
+            "# logger XYZ\n# sample_rate_hz = 25600\nz\n1\n",
+        );
+        let sig = read_file(&p, &ReadOptions::default()).unwrap();
+        assert_eq!(sig.info.sample_rate_hz, 25_600.0);
+    }
+
+    #[test]
+    fn units_g_scale_comments_blank_lines_crlf_bom_semicolons() {
+        let text = "\u{feff}# recorded 2024\r\ntime ; z\r\n0 ; 1\r\n\r\n# pause marker\r\n0.0001 ; 2\r\n0.0002 ; -0.5\r\n\r\n";
+        let d = tempfile::tempdir().unwrap();
+        let p = file(d.path(), "g.csv", text);
+        let o = ReadOptions {
+            units: Units::StandardGravity,
+            ..ReadOptions::default()
+        };
+        let sig = read_file(&p, &o).unwrap();
+        assert_eq!(sig.info.sample_rate_hz, 10_000.0);
+        assert_eq!(sig.data, vec![9.80665, 2.0 * 9.80665, -0.5 * 9.80665]);
+        // time_ms and tabs.
+        let sig = rd("time_ms\tz\n0\t1\n0.05\t2\n0.1\t3\n").unwrap();
+        assert_eq!(sig.info.sample_rate_hz, 20_000.0);
+    }
+
+    #[test]
+    fn rounded_fixed_decimal_times_are_accepted() {
+        // 48 kHz printed with 5 decimals: steps of 2e-5 or 3e-5 s around 2.083e-5 s.
+        let mut s = String::from("t,z\n");
+        for i in 0..5000 {
+            s.push_str(&format!("{:.5},{}\n", i as f64 / 48_000.0, i % 7));
+        }
+        let sig = rd(&s).unwrap();
+        assert!(
+            (sig.info.sample_rate_hz - 48_000.0).abs() < 50.0,
+            "{}",
+            sig.info.sample_rate_hz
+        );
+        assert_eq!(sig.frames(), 5000);
+    }
+
+    #[test]
+    fn bad_cells_name_line_and_column() {
+        let e = rd("time,z\n0,1\n0.0001,abc\n").err().unwrap();
+        assert!(
+            matches!(&e, SignalError::NotANumber { line: 3, column, .. } if column == "z"),
+            "{e}"
+        );
+        let e = rd("time,z\n0,1\n0.0001,2\n0.0002,NaN\n").err().unwrap();
+        assert!(matches!(e, SignalError::NonFinite { .. }));
+        assert!(e.to_string().contains("line 4, column \"z\""), "{e}");
+        let e = rd("time,z\n0,1\n0.0001,\n").err().unwrap();
+        assert!(matches!(e, SignalError::NotANumber { line: 3, .. }), "{e}");
+        let e = rd("time,z\n0,1\n0.0001,2,3\n").err().unwrap();
+        assert!(
+            matches!(e, SignalError::BadCsv { line: Some(3), .. }),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn time_checks_name_the_line() {
+        let e = rd("time,z\n0,1\n0.0001,1\n0.0001,1\n").err().unwrap();
+        assert!(
+            matches!(e, SignalError::TimeNotIncreasing { line: 4, .. }),
+            "{e}"
+        );
+        // A lost sample after the look-ahead window (line 2002 = row 2000).
+        let mut s = String::from("time_s,z\n");
+        for i in 0..3000usize {
+            let k = if i >= 2000 { i + 1 } else { i };
+            s.push_str(&format!("{},0\n", k as f64 / 20_000.0));
+        }
+        let e = rd(&s).err().unwrap();
+        assert!(
+            matches!(e, SignalError::NonUniform { line: 2002, .. }),
+            "{e}"
+        );
+        assert!(e.to_string().contains("lost samples"), "{e}");
+        // 20 % jitter on one row.
+        let e = rd("time,z\n0.00000,1\n0.00010,1\n0.00022,1\n0.00030,1\n")
+            .err()
+            .unwrap();
+        assert!(matches!(e, SignalError::NonUniform { line: 4, .. }), "{e}");
+    }
+
+    #[test]
+    fn structure_errors() {
+        assert!(matches!(rd("").err().unwrap(), SignalError::Empty { .. }));
+        assert!(matches!(
+            rd("# only\n\n").err().unwrap(),
+            SignalError::Empty { .. }
+        ));
+        assert!(matches!(
+            rd("time,z\n").err().unwrap(),
+            SignalError::Empty { .. }
+        ));
+        assert!(matches!(
+            rd("time\n0\n1\n").err().unwrap(),
+            SignalError::BadCsv { .. }
+        ));
+        assert!(matches!(
+            rd("1.5\n2.5\n").err().unwrap(),
+            SignalError::BadCsv { .. }
+        ));
+        let e = rd("time,z\n0,1\n").err().unwrap();
+        assert!(e.to_string().contains("single data row"), "{e}");
+    }
+
+    #[test]
+    fn drift_beyond_look_ahead_is_a_warning() {
+        let mut s = String::from("time_s,z\n");
+        let mut t = 0.0;
+        for i in 0..20_000 {
+            s.push_str(&format!("{t},{}\n", i % 3));
+            t += if i < 1024 { 1e-4 } else { 1.005e-4 };
+        }
+        let sig = rd(&s).unwrap();
+        assert!(
+            sig.report
+                .warnings
+                .iter()
+                .any(|w| matches!(w, SignalWarning::SampleRateDrift { .. })),
+            "{:?}",
+            sig.report.warnings
+        );
     }
 }

@@ -33,6 +33,8 @@ mod dsp;
 mod error;
 mod stats;
 pub mod synth;
+#[cfg(test)]
+mod testutil;
 mod wav;
 pub mod write;
 

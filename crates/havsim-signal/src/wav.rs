@@ -42,12 +42,10 @@ impl std::fmt::Debug for WavSource {
 
 fn hound_err(path: &Path, e: hound::Error) -> SignalError {
     match e {
-        hound::Error::IoError(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
-            SignalError::BadWav {
-                path: path.into(),
-                detail: "the header is cut short (file truncated?)".into(),
-            }
-        }
+        hound::Error::IoError(io) if is_eof(&io) => SignalError::BadWav {
+            path: path.into(),
+            detail: "the header is cut short (file truncated?)".into(),
+        },
         hound::Error::IoError(io) => crate::io_err(path, io),
         hound::Error::FormatError(m) => SignalError::BadWav {
             path: path.into(),
@@ -184,14 +182,12 @@ impl WavSource {
 
     fn sample_error(&self, frame: u64, ch: usize, e: hound::Error) -> SignalError {
         match e {
-            hound::Error::IoError(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
-                SignalError::Truncated {
-                    path: self.path.clone(),
-                    frame,
-                    time_s: frame as f64 / self.info.sample_rate_hz,
-                    expected_frames: self.total_frames,
-                }
-            }
+            hound::Error::IoError(io) if is_eof(&io) => SignalError::Truncated {
+                path: self.path.clone(),
+                frame,
+                time_s: frame as f64 / self.info.sample_rate_hz,
+                expected_frames: self.total_frames,
+            },
             hound::Error::IoError(io) => crate::io_err(&self.path, io),
             other => SignalError::BadWav {
                 path: self.path.clone(),
@@ -267,6 +263,12 @@ impl SignalSource for WavSource {
     }
 }
 
+/// hound reports a short read as `ErrorKind::Other` "Failed to read enough bytes.".
+fn is_eof(e: &std::io::Error) -> bool {
+    e.kind() == std::io::ErrorKind::UnexpectedEof
+        || (e.kind() == std::io::ErrorKind::Other && e.to_string().contains("read enough bytes"))
+}
+
 fn eof() -> hound::Error {
     hound::Error::IoError(std::io::Error::from(std::io::ErrorKind::UnexpectedEof))
 }
@@ -311,8 +313,25 @@ fn container_bytes(path: &Path) -> Result<u16, SignalError> {
                 if len < 16 || f.read_exact(&mut fmt).is_err() {
                     return Ok(0);
                 }
+                let tag = u16::from_le_bytes([fmt[0], fmt[1]]);
                 let channels = u16::from_le_bytes([fmt[2], fmt[3]]);
                 let align = u16::from_le_bytes([fmt[12], fmt[13]]);
+                let bits = u16::from_le_bytes([fmt[14], fmt[15]]);
+                let what = match (tag, bits) {
+                    (3, b) if b != 32 => {
+                        Some(format!("{b}-bit float samples (only 32-bit float is read)"))
+                    }
+                    (2, _) => Some("MS ADPCM compression".to_string()),
+                    (6, _) | (7, _) => Some("A-law / mu-law compression".to_string()),
+                    (0x55, _) => Some("MP3 compression".to_string()),
+                    _ => None,
+                };
+                if let Some(detail) = what {
+                    return Err(SignalError::UnsupportedWav {
+                        path: path.into(),
+                        detail,
+                    });
+                }
                 return Ok(align.checked_div(channels).unwrap_or(0));
             }
             b"data" => return Ok(0),
@@ -324,4 +343,254 @@ fn container_bytes(path: &Path) -> Result<u16, SignalError> {
         }
     }
     Ok(0)
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::testutil::*;
+    use crate::{ReadOptions, SignalError, SignalSource, SignalWarning, Units, open, read_all};
+
+    fn scaled(s: f64) -> ReadOptions {
+        ReadOptions {
+            scale: Some(s),
+            ..ReadOptions::default()
+        }
+    }
+
+    #[test]
+    fn every_integer_format_reads_known_samples() {
+        let d = tempfile::tempdir().unwrap();
+        for (bits, bytes) in [(8u16, 1u16), (16, 2), (24, 3), (24, 4), (32, 4)] {
+            let fsc = 1i64 << (bits - 1);
+            let raw: Vec<i32> = vec![0, (fsc / 2) as i32, (-fsc) as i32, (fsc - 1) as i32, -1];
+            let p = d.path().join(format!("i{bits}_{bytes}.wav"));
+            wav_int(&p, bits, bytes, 1, 20_000, &raw);
+            let sig = crate::read_file(&p, &scaled(100.0)).unwrap();
+            assert_eq!(sig.info.channel_names, vec!["z"]);
+            assert_eq!(sig.info.frames, Some(5));
+            assert_eq!(sig.info.sample_rate_hz, 20_000.0);
+            let want: Vec<f64> = raw.iter().map(|&r| r as f64 / fsc as f64 * 100.0).collect();
+            assert_eq!(sig.data, want, "{bits}-bit in {bytes} bytes");
+        }
+    }
+
+    #[test]
+    fn float_extensible_and_plain_float_tag() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("f.wav");
+        wav_f32(&p, 1, 10_000, &[0.5, -2.25, 10.0]);
+        let sig = crate::read_file(&p, &ReadOptions::default()).unwrap();
+        assert_eq!(sig.data, vec![0.5, -2.25, 10.0]);
+        // Plain WAVEFORMAT with tag 3 (IEEE float), units g.
+        let data: Vec<u8> = [1.0f32, -0.5]
+            .iter()
+            .flat_map(|x| x.to_le_bytes())
+            .collect();
+        let p = file(d.path(), "plain.wav", raw_wav(3, 1, 12_000, 32, &data));
+        let opts = ReadOptions {
+            units: Units::StandardGravity,
+            ..ReadOptions::default()
+        };
+        let sig = crate::read_file(&p, &opts).unwrap();
+        assert_eq!(sig.data, vec![9.80665, -0.5 * 9.80665]);
+        // Plain PCM 16 tag 1.
+        let data: Vec<u8> = [16384i16, -16384]
+            .iter()
+            .flat_map(|x| x.to_le_bytes())
+            .collect();
+        let p = file(d.path(), "pcm.wav", raw_wav(1, 1, 12_000, 16, &data));
+        let sig = crate::read_file(&p, &scaled(2.0)).unwrap();
+        assert_eq!(sig.data, vec![1.0, -1.0]);
+    }
+
+    #[test]
+    fn three_channels_are_xyz_and_drive_is_z() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("xyz.wav");
+        wav_f32(&p, 3, 20_000, &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+        let mut s = open(&p, &ReadOptions::default()).unwrap();
+        let info = s.info().clone();
+        assert_eq!(info.channel_names, vec!["x", "y", "z"]);
+        assert_eq!(info.axes, Some([0, 1, 2]));
+        assert_eq!(info.drive_channel, 2);
+        assert!(info.notes.iter().any(|n| n.contains("x, y, z")));
+        let sig = read_all(&mut s).unwrap();
+        assert_eq!(sig.drive(), vec![3.0, 6.0]);
+        assert_eq!(sig.channel(0), vec![1.0, 4.0]);
+    }
+
+    #[test]
+    fn channel_selection_by_number_and_name() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("st.wav");
+        wav_f32(&p, 2, 20_000, &[1.0, 2.0]);
+        let s = open(&p, &ReadOptions::default()).unwrap();
+        assert_eq!(s.info().drive_channel, 1);
+        assert!(
+            s.info()
+                .notes
+                .iter()
+                .any(|n| n.contains("last channel, z by convention"))
+        );
+        let o = |c: &str| ReadOptions {
+            channel: Some(c.into()),
+            ..ReadOptions::default()
+        };
+        assert_eq!(open(&p, &o("1")).unwrap().info().drive_channel, 0);
+        assert_eq!(open(&p, &o("CH2")).unwrap().info().drive_channel, 1);
+        let e = open(&p, &o("3")).err().unwrap();
+        assert!(matches!(e, SignalError::NoSuchChannel { .. }), "{e}");
+        assert!(e.to_string().contains("1 \"ch1\", 2 \"ch2\""), "{e}");
+    }
+
+    #[test]
+    fn integer_without_scale_is_an_error_that_says_so() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("i16.wav");
+        wav_int(&p, 16, 2, 1, 20_000, &[1, 2, 3]);
+        let e = open(&p, &ReadOptions::default()).err().unwrap();
+        assert!(matches!(e, SignalError::MissingScale { bits: 16, .. }));
+        let m = e.to_string();
+        assert!(m.contains("--scale") && m.contains("i16.wav"), "{m}");
+    }
+
+    #[test]
+    fn clipping_runs_are_counted() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("clip.wav");
+        let mut raw = vec![0i32; 100];
+        raw[10..15].fill(32767); // one run of 5
+        raw[50] = -32768; // isolated: not clipping
+        raw[60..62].fill(-32768); // run of 2
+        wav_int(&p, 16, 2, 1, 20_000, &raw);
+        let sig = crate::read_file(&p, &scaled(50.0)).unwrap();
+        let c = &sig.report.channels[0];
+        assert_eq!((c.clipped_samples, c.clipped_runs), (7, 2));
+        assert!(sig.report.warnings.contains(&SignalWarning::Clipping {
+            channel: "z".into(),
+            samples: 7,
+            runs: 2
+        }));
+    }
+
+    #[test]
+    fn dc_offset_warning_rule() {
+        let d = tempfile::tempdir().unwrap();
+        let sine =
+            |dc: f32| -> Vec<f32> { (0..2000).map(|i| dc + (i as f32 * 0.3).sin()).collect() };
+        let p = d.path().join("dc.wav");
+        wav_f32(&p, 1, 20_000, &sine(2.0));
+        let sig = crate::read_file(&p, &ReadOptions::default()).unwrap();
+        assert!(sig.report.warnings.iter().any(
+            |w| matches!(w, SignalWarning::DcOffset { mean, .. } if (mean - 2.0).abs() < 0.01)
+        ));
+        // 0.3 m/s² is above 10 % of the r.m.s. but below 0.5 m/s²: no warning.
+        wav_f32(&p, 1, 20_000, &sine(0.3));
+        let sig = crate::read_file(&p, &ReadOptions::default()).unwrap();
+        assert!(sig.report.warnings.is_empty(), "{:?}", sig.report.warnings);
+    }
+
+    #[test]
+    fn sample_rate_limits() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("lo.wav");
+        wav_f32(&p, 1, 8000, &[0.0; 10]);
+        let sig = crate::read_file(&p, &ReadOptions::default()).unwrap();
+        assert_eq!(
+            sig.report.warnings,
+            vec![SignalWarning::LowSampleRate {
+                sample_rate_hz: 8000.0
+            }]
+        );
+        assert_eq!(sig.info.warnings, sig.report.warnings);
+        wav_f32(&p, 1, 2000, &[0.0; 10]);
+        let e = open(&p, &ReadOptions::default()).err().unwrap();
+        assert!(matches!(e, SignalError::SampleRateTooLow { .. }));
+        assert!(e.to_string().contains("2000 Hz"), "{e}");
+    }
+
+    #[test]
+    fn nan_names_the_frame_and_channel() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("nan.wav");
+        wav_f32(&p, 3, 20_000, &[0.0, 0.0, 0.0, 0.0, f32::NAN, 0.0]);
+        let e = crate::read_file(&p, &ReadOptions::default()).err().unwrap();
+        let m = e.to_string();
+        assert!(matches!(e, SignalError::NonFinite { .. }));
+        assert!(m.contains("sample frame 1") && m.contains("\"y\""), "{m}");
+    }
+
+    #[test]
+    fn truncated_and_empty() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("t.wav");
+        wav_int(&p, 16, 2, 1, 20_000, &[1; 1000]);
+        let bytes = std::fs::read(&p).unwrap();
+        std::fs::write(&p, &bytes[..bytes.len() - 501]).unwrap();
+        let e = crate::read_file(&p, &scaled(1.0)).err().unwrap();
+        assert!(
+            matches!(
+                e,
+                SignalError::Truncated {
+                    frame: 749,
+                    expected_frames: 1000,
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        // Header without samples.
+        let p = file(d.path(), "e.wav", raw_wav(1, 1, 20_000, 16, &[]));
+        let e = open(&p, &scaled(1.0)).err().unwrap();
+        assert!(matches!(e, SignalError::Empty { .. }), "{e}");
+        let p = file(d.path(), "z.wav", b"");
+        assert!(matches!(
+            open(&p, &scaled(1.0)).err().unwrap(),
+            SignalError::Empty { .. }
+        ));
+    }
+
+    #[test]
+    fn unsupported_encodings_say_what_to_do() {
+        let d = tempfile::tempdir().unwrap();
+        let p = file(d.path(), "f64.wav", raw_wav(3, 1, 20_000, 64, &[0u8; 16]));
+        let e = open(&p, &ReadOptions::default()).err().unwrap();
+        assert!(matches!(e, SignalError::UnsupportedWav { .. }), "{e}");
+        assert!(e.to_string().contains("64-bit float"), "{e}");
+        let p = file(d.path(), "alaw.wav", raw_wav(6, 1, 20_000, 8, &[0u8; 16]));
+        let e = open(&p, &ReadOptions::default()).err().unwrap();
+        assert!(matches!(e, SignalError::UnsupportedWav { .. }), "{e}");
+        let mut rf = raw_wav(1, 1, 20_000, 16, &[0u8; 16]);
+        rf[..4].copy_from_slice(b"RF64");
+        let p = file(d.path(), "rf.wav", rf);
+        let e = open(&p, &ReadOptions::default()).err().unwrap();
+        assert!(e.to_string().contains("RF64"), "{e}");
+    }
+
+    #[test]
+    fn block_size_does_not_change_the_samples() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("b.wav");
+        let raw: Vec<i32> = (0..3000).map(|i| (i * 37 % 2001) - 1000).collect();
+        wav_int(&p, 24, 3, 3, 20_000, &raw);
+        let whole = crate::read_file(&p, &scaled(3.0)).unwrap();
+        let mut s = open(&p, &scaled(3.0)).unwrap();
+        let mut got = Vec::new();
+        let mut buf = [0.0; 3 * 7];
+        loop {
+            let n = s.read_frames(&mut buf).unwrap();
+            if n == 0 {
+                break;
+            }
+            got.extend_from_slice(&buf[..3 * n]);
+        }
+        assert_eq!(got, whole.data);
+        assert_eq!(s.finish(), whole.report);
+        // A buffer smaller than one frame is a usage error, not a silent end.
+        let mut s = open(&p, &scaled(3.0)).unwrap();
+        assert!(matches!(
+            s.read_frames(&mut [0.0; 2]),
+            Err(SignalError::Usage(_))
+        ));
+    }
 }

@@ -1,0 +1,84 @@
+//! Helpers for the unit tests: WAV and CSV files of every shape, written into temp dirs.
+
+use std::path::{Path, PathBuf};
+
+/// Writes integer PCM with hound (`bytes` = container size: 24-bit samples in 4 bytes with
+/// `bits = 24, bytes = 4`). hound writes WAVE_FORMAT_EXTENSIBLE for > 2 channels or > 16 bits.
+pub fn wav_int(path: &Path, bits: u16, bytes: u16, channels: u16, fs: u32, samples: &[i32]) {
+    let spec = hound::WavSpec {
+        channels,
+        sample_rate: fs,
+        bits_per_sample: bits,
+        sample_format: hound::SampleFormat::Int,
+    };
+    let ex = hound::WavSpecEx {
+        spec,
+        bytes_per_sample: bytes,
+    };
+    let f = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    let mut w = hound::WavWriter::new_with_spec_ex(f, ex).unwrap();
+    for &s in samples {
+        match bits {
+            8 => w.write_sample(s as i8).unwrap(),
+            16 => w.write_sample(s as i16).unwrap(),
+            _ => w.write_sample(s).unwrap(),
+        }
+    }
+    w.finalize().unwrap();
+}
+
+/// Writes 32-bit float (WAVE_FORMAT_EXTENSIBLE, as hound does).
+pub fn wav_f32(path: &Path, channels: u16, fs: u32, samples: &[f32]) {
+    let spec = hound::WavSpec {
+        channels,
+        sample_rate: fs,
+        bits_per_sample: 32,
+        sample_format: hound::SampleFormat::Float,
+    };
+    let mut w = hound::WavWriter::create(path, spec).unwrap();
+    for &s in samples {
+        w.write_sample(s).unwrap();
+    }
+    w.finalize().unwrap();
+}
+
+/// A hand-made WAV with a plain 16-byte fmt chunk: `tag` 1 = PCM, 3 = IEEE float.
+pub fn raw_wav(tag: u16, channels: u16, fs: u32, bits: u16, data: &[u8]) -> Vec<u8> {
+    let block = channels * bits.div_ceil(8);
+    let mut v = Vec::new();
+    v.extend_from_slice(b"RIFF");
+    v.extend_from_slice(&(4 + 8 + 16 + 8 + data.len() as u32).to_le_bytes());
+    v.extend_from_slice(b"WAVE");
+    v.extend_from_slice(b"fmt ");
+    v.extend_from_slice(&16u32.to_le_bytes());
+    v.extend_from_slice(&tag.to_le_bytes());
+    v.extend_from_slice(&channels.to_le_bytes());
+    v.extend_from_slice(&fs.to_le_bytes());
+    v.extend_from_slice(&(fs * block as u32).to_le_bytes());
+    v.extend_from_slice(&block.to_le_bytes());
+    v.extend_from_slice(&bits.to_le_bytes());
+    v.extend_from_slice(b"data");
+    v.extend_from_slice(&(data.len() as u32).to_le_bytes());
+    v.extend_from_slice(data);
+    v
+}
+
+/// Writes `content` to `dir/name`.
+pub fn file(dir: &Path, name: &str, content: impl AsRef<[u8]>) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, content).unwrap();
+    p
+}
+
+/// A CSV body with a time column at `fs` and the given columns (values by closure).
+pub fn csv_text(fs: f64, names: &[&str], rows: usize, f: impl Fn(usize, usize) -> f64) -> String {
+    let mut s = format!("time_s,{}\n", names.join(","));
+    for i in 0..rows {
+        s.push_str(&format!("{}", i as f64 / fs));
+        for c in 0..names.len() {
+            s.push_str(&format!(",{}", f(i, c)));
+        }
+        s.push('\n');
+    }
+    s
+}
