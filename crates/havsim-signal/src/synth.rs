@@ -200,9 +200,9 @@ pub struct ProfileParams {
     pub blows_per_min: f64,
     /// Number of harmonics of the main line, including the fundamental (profile default).
     pub harmonics: usize,
-    /// Hammer drill: handle resonance excited by the blows, Hz (default 450).
+    /// Hammer drill: handle resonance excited by the blows, Hz (default 1000).
     pub resonance_hz: f64,
-    /// Hammer drill: damping ratio of that resonance (default 0.08).
+    /// Hammer drill: damping ratio of that resonance (default 0.1).
     pub damping_ratio: f64,
     /// Share of the unweighted mean square in broadband noise, 0..=1 (profile default).
     pub broadband: f64,
@@ -226,8 +226,8 @@ impl ProfileParams {
             rpm: 3000.0,
             blows_per_min: 4500.0,
             harmonics: 5,
-            resonance_hz: 450.0,
-            damping_ratio: 0.08,
+            resonance_hz: 1000.0,
+            damping_ratio: 0.1,
             broadband: 0.3,
             f_lo_hz: 10.0,
             f_hi_hz: 2000.0,
@@ -580,15 +580,15 @@ impl Gen {
             }
             Profile::HammerDrill => {
                 let f_blow = p.blows_per_min / 60.0;
-                // Of the tonal part: 70 % impacts, 25 % blow-rate harmonics (piston/body
-                // motion), 5 % spindle rotation.
+                // Of the tonal part: 80 % impacts, 17 % blow-rate harmonics (piston/body
+                // motion), 3 % spindle rotation.
                 line_family(
                     &mut rng,
                     f_blow,
                     fs,
                     |k| 1.0 / k as f64,
                     p.harmonics,
-                    0.25 * tonal,
+                    0.17 * tonal,
                     &mut lines,
                     notes,
                 );
@@ -598,7 +598,7 @@ impl Gen {
                     fs,
                     |_| 1.0,
                     1,
-                    0.05 * tonal,
+                    0.03 * tonal,
                     &mut lines,
                     notes,
                 );
@@ -610,7 +610,7 @@ impl Gen {
                     period,
                     next: 0.25 * period,
                     chain,
-                    gain: (0.70 * tonal / ms_unit).sqrt(),
+                    gain: (0.80 * tonal / ms_unit).sqrt(),
                 });
             }
             Profile::Iso10819M | Profile::Iso10819H => {}
@@ -804,5 +804,210 @@ impl SignalSource for Synth {
     fn finish(&mut self) -> SignalReport {
         self.stats
             .report(self.info.sample_rate_hz, self.info.warnings.clone())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{read_all, tone_amplitude};
+
+    fn short(p: Profile, secs: f64) -> ProfileParams {
+        ProfileParams {
+            duration_s: secs,
+            ..ProfileParams::new(p)
+        }
+    }
+
+    fn weighted_rms(x: &[f64], fs: f64) -> f64 {
+        let mut y = x.to_vec();
+        WeightingFilter::new(Weighting::Wh, fs)
+            .unwrap()
+            .process(&mut y);
+        (y.iter().map(|v| v * v).sum::<f64>() / y.len() as f64).sqrt()
+    }
+
+    fn rms(x: &[f64]) -> f64 {
+        (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt()
+    }
+
+    #[test]
+    fn names_round_trip() {
+        for p in Profile::ALL {
+            assert_eq!(p.name().parse::<Profile>().unwrap(), p);
+            assert_eq!(p.to_string(), p.name());
+        }
+        assert_eq!(
+            "Hammer_Drill".parse::<Profile>().unwrap(),
+            Profile::HammerDrill
+        );
+        assert_eq!("ISO10819-M".parse::<Profile>().unwrap(), Profile::Iso10819M);
+        let e = "jackhammer".parse::<Profile>().unwrap_err().to_string();
+        assert!(e.contains("grinder") && e.contains("iso10819-h"), "{e}");
+    }
+
+    #[test]
+    fn ahv_is_met_exactly_for_every_tool() {
+        for p in Profile::ALL {
+            let mut params = short(p, 1.5);
+            params.ahv = Some(3.7);
+            let mut s = Synth::new(p, params).unwrap();
+            let sig = read_all(&mut s).unwrap();
+            let aw = weighted_rms(&sig.data, 20_000.0);
+            assert!((aw / 3.7 - 1.0).abs() < 1e-9, "{p}: a_hw = {aw}");
+        }
+    }
+
+    #[test]
+    fn default_levels() {
+        let mut s = Synth::new(Profile::Grinder, short(Profile::Grinder, 1.0)).unwrap();
+        let sig = read_all(&mut s).unwrap();
+        assert!((weighted_rms(&sig.data, 20_000.0) / 4.0 - 1.0).abs() < 1e-9);
+        for (p, target) in [(Profile::Iso10819M, 16.7), (Profile::Iso10819H, 92.2)] {
+            let mut s = Synth::new(p, short(p, 1.0)).unwrap();
+            let sig = read_all(&mut s).unwrap();
+            assert!((rms(&sig.data) / target - 1.0).abs() < 1e-12, "{p}");
+            assert!((sig.report.channels[0].rms / target - 1.0).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn settle_time_is_left_out_of_the_measurement() {
+        let mut params = short(Profile::Drill, 2.0);
+        params.ahv = Some(2.0);
+        params.settle_s = 0.5;
+        let mut s = Synth::new(Profile::Drill, params).unwrap();
+        let sig = read_all(&mut s).unwrap();
+        let mut y = sig.data.clone();
+        WeightingFilter::new(Weighting::Wh, 20_000.0)
+            .unwrap()
+            .process(&mut y);
+        let aw = rms(&y[10_000..]);
+        assert!((aw / 2.0 - 1.0).abs() < 1e-9, "{aw}");
+    }
+
+    #[test]
+    fn iso10819_weighted_level_matches_the_spectrum() {
+        use havsim_iso::iso10819::TestSpectrum;
+        for (p, ts) in [
+            (Profile::Iso10819M, TestSpectrum::M),
+            (Profile::Iso10819H, TestSpectrum::H),
+        ] {
+            let mut s = Synth::new(p, short(p, 20.0)).unwrap();
+            let sig = read_all(&mut s).unwrap();
+            let aw = weighted_rms(&sig.data, 20_000.0);
+            let want = ts.weighted_rms();
+            assert!(
+                (aw / want - 1.0).abs() < 0.03,
+                "{p}: a_w {aw} vs spectrum {want}"
+            );
+        }
+    }
+
+    #[test]
+    fn lines_sit_at_the_expected_frequencies() {
+        let fs = 20_000.0;
+        let cases: [(Profile, &[f64], f64); 5] = [
+            (Profile::Grinder, &[150.0, 300.0], 9000.0),
+            (Profile::Drill, &[50.0, 100.0, 150.0], 3000.0),
+            (Profile::Chainsaw, &[150.0, 300.0, 450.0, 600.0], 9000.0),
+            (Profile::HammerDrill, &[75.0, 150.0, 15.0], 900.0),
+            (Profile::Sander, &[166.666_666_666_666_66], 10_000.0),
+        ];
+        for (p, freqs, rpm) in cases {
+            let mut params = short(p, 4.0);
+            params.rpm = rpm;
+            let mut s = Synth::new(p, params).unwrap();
+            let x = read_all(&mut s).unwrap().data;
+            for &f in freqs {
+                let on = tone_amplitude(&x, fs, f);
+                let off = tone_amplitude(&x, fs, f * 1.07 + 3.0);
+                assert!(on > 8.0 * off, "{p} at {f} Hz: {on} vs {off} off the line");
+            }
+        }
+        // rpm moves the grinder's line: 6000 rpm → 100 Hz.
+        let mut params = short(Profile::Grinder, 2.0);
+        params.rpm = 6000.0;
+        let x = read_all(&mut Synth::new(Profile::Grinder, params).unwrap())
+            .unwrap()
+            .data;
+        assert!(tone_amplitude(&x, fs, 100.0) > 8.0 * tone_amplitude(&x, fs, 150.0));
+    }
+
+    #[test]
+    fn hammer_drill_is_impulsive() {
+        let cf = |p: Profile| {
+            let mut s = Synth::new(p, short(p, 3.0)).unwrap();
+            read_all(&mut s).unwrap().report.channels[0].crest_factor()
+        };
+        let hd = cf(Profile::HammerDrill);
+        let gr = cf(Profile::Grinder);
+        assert!(hd > 6.0, "hammer drill crest factor {hd}");
+        eprintln!("crest factors: hammer drill {hd}, grinder {gr}");
+        assert!(hd > 1.5 * gr, "hammer drill {hd} vs grinder {gr}");
+    }
+
+    #[test]
+    fn deterministic_whatever_the_block_size() {
+        let p = Profile::HammerDrill;
+        let a = read_all(&mut Synth::new(p, short(p, 1.0)).unwrap())
+            .unwrap()
+            .data;
+        let mut s = Synth::new(p, short(p, 1.0)).unwrap();
+        let mut b = Vec::new();
+        let mut buf = [0.0; 333];
+        loop {
+            let n = s.read_frames(&mut buf).unwrap();
+            if n == 0 {
+                break;
+            }
+            b.extend_from_slice(&buf[..n]);
+        }
+        assert_eq!(a.len(), 20_000);
+        assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
+        let mut other = short(p, 1.0);
+        other.seed = 2;
+        let c = read_all(&mut Synth::new(p, other).unwrap()).unwrap().data;
+        assert_ne!(a, c);
+    }
+
+    #[test]
+    fn bad_parameters_are_errors() {
+        let p = Profile::Grinder;
+        let with = |f: &dyn Fn(&mut ProfileParams)| {
+            let mut q = short(p, 1.0);
+            f(&mut q);
+            Synth::new(p, q).err().map(|e| e.to_string())
+        };
+        assert!(with(&|q| q.rpm = -1.0).unwrap().contains("rpm"));
+        assert!(with(&|q| q.rpm = 600_000.0).unwrap().contains("rpm"));
+        assert!(
+            with(&|q| q.sample_rate_hz = 1000.0)
+                .unwrap()
+                .contains("too low")
+        );
+        assert!(with(&|q| q.duration_s = 0.0).unwrap().contains("duration"));
+        assert!(
+            with(&|q| {
+                q.ahv = Some(1.0);
+                q.rms = Some(1.0)
+            })
+            .unwrap()
+            .contains("not both")
+        );
+        assert!(with(&|q| q.ahv = Some(-2.0)).unwrap().contains("ahv"));
+        assert!(with(&|q| q.f_hi_hz = 9500.0).unwrap().contains("f_hi_hz"));
+        let mut q = ProfileParams::new(p);
+        q.set("rpm", "6000").unwrap();
+        q.set("bpm", "3000").unwrap();
+        q.set("ahv", "5").unwrap();
+        assert_eq!((q.rpm, q.blows_per_min, q.ahv), (6000.0, 3000.0, Some(5.0)));
+        assert!(q.set("rpm", "fast").is_err());
+        assert!(
+            q.set("colour", "red")
+                .unwrap_err()
+                .to_string()
+                .contains("harmonics")
+        );
     }
 }

@@ -351,3 +351,124 @@ pub fn write_source(
     }
     Ok(source.finish())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::synth::{Profile, ProfileParams, Synth};
+    use crate::{MemorySource, ReadOptions, SignalInfo, read_all, read_file};
+
+    fn xyz(frames: usize) -> MemorySource {
+        let data: Vec<f64> = (0..frames * 3)
+            .map(|i| ((i as f64) * 0.37).sin() * 10.0 + (i % 3) as f64 * 1e-7)
+            .collect();
+        MemorySource::new(
+            SignalInfo {
+                source: "test".into(),
+                sample_rate_hz: 20_000.0,
+                channel_names: vec!["acc_x".into(), "acc_y".into(), "acc_z".into()],
+                frames: None,
+                drive_channel: 2,
+                axes: Some([0, 1, 2]),
+                axis_factor: 1.0,
+                notes: vec![],
+                warnings: vec![],
+            },
+            data,
+        )
+        .unwrap()
+    }
+
+    fn dir_entries(d: &Path) -> Vec<String> {
+        let mut v: Vec<String> = fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+
+    #[test]
+    fn csv_round_trip_is_exact() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("out.csv");
+        let mut src = xyz(3000);
+        let orig = read_all(&mut xyz(3000)).unwrap();
+        write_source(&mut src, &p, Format::Csv).unwrap();
+        let back = read_file(&p, &ReadOptions::default()).unwrap();
+        assert_eq!(back.info.sample_rate_hz, 20_000.0);
+        assert_eq!(back.info.channel_names, orig.info.channel_names);
+        assert_eq!(back.info.axes, Some([0, 1, 2]));
+        assert_eq!(back.data, orig.data);
+        assert_eq!(dir_entries(d.path()), vec!["out.csv"]);
+    }
+
+    #[test]
+    fn wav_round_trip_is_f32_exact() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("out.wav");
+        let mut s = Synth::new(
+            Profile::Grinder,
+            ProfileParams {
+                duration_s: 0.5,
+                ..ProfileParams::new(Profile::Grinder)
+            },
+        )
+        .unwrap();
+        let orig =
+            read_all(&mut Synth::new(Profile::Grinder, s.params().clone()).unwrap()).unwrap();
+        write_source(&mut s, &p, Format::from_path(&p)).unwrap();
+        let back = read_file(&p, &ReadOptions::default()).unwrap();
+        assert_eq!(back.info.frames, Some(10_000));
+        let want: Vec<f64> = orig.data.iter().map(|&x| x as f32 as f64).collect();
+        assert_eq!(back.data, want);
+        // Three channels read back as x, y, z.
+        let p3 = d.path().join("xyz.wav");
+        write_source(&mut xyz(100), &p3, Format::Wav).unwrap();
+        let back = read_file(&p3, &ReadOptions::default()).unwrap();
+        assert_eq!(back.info.axes, Some([0, 1, 2]));
+    }
+
+    #[test]
+    fn unfinished_writers_leave_the_target_untouched() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("keep.csv");
+        fs::write(&p, "old").unwrap();
+        {
+            let mut w = CsvWriter::create(&p, 20_000.0, &["z"]).unwrap();
+            w.write_frames(&[1.0, 2.0]).unwrap();
+            assert_eq!(dir_entries(d.path()).len(), 2); // target + temp
+        }
+        assert_eq!(fs::read_to_string(&p).unwrap(), "old");
+        assert_eq!(dir_entries(d.path()), vec!["keep.csv"]);
+        let pw = d.path().join("new.wav");
+        {
+            let mut w = WavWriter::create(&pw, 20_000.0, 1).unwrap();
+            w.write_frames(&[1.0]).unwrap();
+        }
+        assert!(!pw.exists());
+        assert_eq!(dir_entries(d.path()), vec!["keep.csv"]);
+        // finish() replaces the target.
+        let mut w = CsvWriter::create(&p, 20_000.0, &["z"]).unwrap();
+        w.write_frames(&[1.5]).unwrap();
+        w.finish().unwrap();
+        assert!(fs::read_to_string(&p).unwrap().contains("0,1.5"));
+        assert_eq!(dir_entries(d.path()), vec!["keep.csv"]);
+    }
+
+    #[test]
+    fn writer_errors() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("x.wav");
+        let mut w = WavWriter::create(&p, 20_000.0, 2).unwrap();
+        assert!(w.write_frames(&[1.0]).is_err());
+        let e = w.write_frames(&[1.0, f64::NAN]).unwrap_err().to_string();
+        assert!(e.contains("non-finite") && e.contains("channel 2"), "{e}");
+        drop(w);
+        assert!(WavWriter::create(&p, 20_000.5, 1).is_err());
+        assert!(CsvWriter::create(&p, 20_000.0, &["a,b"]).is_err());
+        let missing = d.path().join("no/such/dir/x.csv");
+        let e = CsvWriter::create(&missing, 20_000.0, &["z"]).unwrap_err();
+        assert!(matches!(e, SignalError::Write { .. }), "{e}");
+    }
+}
