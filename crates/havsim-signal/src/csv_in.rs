@@ -145,21 +145,15 @@ impl CsvSource {
         let mut header_line = None;
         {
             let mut br = BufReader::new((&mut file).take(1 << 20));
-            let mut line = String::new();
+            let mut raw = Vec::new();
             loop {
-                line.clear();
-                match br.read_line(&mut line) {
+                raw.clear();
+                match br.read_until(b'\n', &mut raw) {
                     Ok(0) => break,
                     Ok(_) => {}
-                    Err(e) if e.kind() == std::io::ErrorKind::InvalidData => {
-                        return Err(SignalError::BadCsv {
-                            path: path.into(),
-                            line: None,
-                            detail: "the header is not UTF-8 text".into(),
-                        });
-                    }
                     Err(e) => return Err(ioe(e)),
                 }
+                let line = String::from_utf8_lossy(&raw);
                 let t = line.trim();
                 if t.is_empty() {
                     continue;
@@ -190,8 +184,12 @@ impl CsvSource {
             .has_headers(true)
             .flexible(false)
             .from_reader(BufReader::with_capacity(1 << 16, file));
-        let headers: Vec<String> = match reader.headers() {
-            Ok(h) => h.iter().map(|s| s.trim().to_string()).collect(),
+        // Header names in UTF-8, or a legacy encoding shown lossily.
+        let headers: Vec<String> = match reader.byte_headers() {
+            Ok(h) => h
+                .iter()
+                .map(|s| String::from_utf8_lossy(s).trim().to_string())
+                .collect(),
             Err(e) => return Err(csv_err(path, e)),
         };
         if headers.iter().all(|h| h.is_empty()) {

@@ -283,10 +283,18 @@ fn looks_like_text(head: &[u8]) -> bool {
     if head.contains(&0) {
         return false;
     }
-    // Allow a multi-byte UTF-8 character cut at the end of the sniffed block.
+    // UTF-8 (allowing a character cut at the end of the sniffed block), or mostly ASCII text
+    // with a few bytes of a legacy encoding (Latin-1 units like "m/s²" in a header).
     match std::str::from_utf8(head) {
         Ok(_) => true,
-        Err(e) => e.error_len().is_none() && e.valid_up_to() + 4 > head.len(),
+        Err(e) if e.error_len().is_none() && e.valid_up_to() + 4 > head.len() => true,
+        Err(_) => {
+            let texty = head
+                .iter()
+                .filter(|&&b| b == b'\n' || b == b'\r' || b == b'\t' || (0x20..0x7f).contains(&b))
+                .count();
+            texty * 10 >= head.len() * 9
+        }
     }
 }
 
