@@ -3,7 +3,7 @@
 //! Tool-handle acceleration signals for havsim: streaming readers for WAV and CSV recordings
 //! (with the checks an occupational hygienist needs: units, scale, sample rate, clipping, DC
 //! offset, NaN, truncation), synthetic tool profiles ([`synth`]) and atomic writers
-//! ([`write`]).
+//! ([`mod@write`]).
 //!
 //! Everything is a [`SignalSource`]: the simulator pulls interleaved frames, in m/s², block by
 //! block, so memory never grows with the length of a recording (an 8-hour shift at 20 kHz is

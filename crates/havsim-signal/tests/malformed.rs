@@ -26,6 +26,7 @@ fn f32s(x: &[f32]) -> Vec<u8> {
 }
 
 type Check = fn(&SignalError) -> bool;
+type Case<'a> = (&'a str, Vec<u8>, &'a ReadOptions, Check, &'a [&'a str]);
 
 #[test]
 fn malformed_input_matrix() {
@@ -36,7 +37,7 @@ fn malformed_input_matrix() {
     let plain = ReadOptions::default();
     let mut truncated = wav(1, 1, 20_000, 16, &[0u8; 200]);
     truncated.truncate(44 + 101);
-    let cases: Vec<(&str, Vec<u8>, &ReadOptions, Check, &[&str])> = vec![
+    let cases: Vec<Case> = vec![
         (
             "empty.wav",
             vec![],
