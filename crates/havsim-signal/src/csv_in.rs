@@ -702,6 +702,9 @@ mod tests {
         let e = rd("time,z\n0,1\n0.0001,2\n0.0002,NaN\n").err().unwrap();
         assert!(matches!(e, SignalError::NonFinite { .. }));
         assert!(e.to_string().contains("line 4, column \"z\""), "{e}");
+        // Comments and blank lines count as lines, as in an editor.
+        let e = rd("# c\n\ntime,z\n# c\n0,1\n0.0001,x\n").err().unwrap();
+        assert!(matches!(e, SignalError::NotANumber { line: 6, .. }), "{e}");
         let e = rd("time,z\n0,1\n0.0001,\n").err().unwrap();
         assert!(matches!(e, SignalError::NotANumber { line: 3, .. }), "{e}");
         let e = rd("time,z\n0,1\n0.0001,2,3\n").err().unwrap();
