@@ -1,1 +1,431 @@
-//! havsim-sim
+//! Time-domain simulation of the hand-arm model.
+//!
+//! The measured handle acceleration (m/s², one sample stream) drives the model's state space
+//! ([`havsim_model::Model::state_space`]); the outputs are the accelerations at the chosen body
+//! [`Site`]s (m/s²). The model is linear and time-invariant, so the step from one sample to the
+//! next is computed *exactly* for an input linear between samples (first-order hold, one matrix
+//! exponential), which is unconditionally stable on the stiff gloved model. A fitted
+//! band correction (see `docs/simulation.md`) then makes the discrete response match the
+//! frequency-domain transmissibility to ≤ 0.2 % in magnitude and phase over 6.3–1250 Hz at
+//! sample rates from 10 kHz up, without latency.
+//!
+//! Plan once, then stream (rustfft style): [`Simulator::new`] does all the linear algebra;
+//! [`Simulator::process`] consumes blocks of any length, allocates nothing, keeps only the state,
+//! and returns results that do not depend on how the stream was cut into blocks.
+//! [`MultiSimulator`] runs several models (bare and gloves) from one pass over the input.
+//!
+//! ```
+//! use havsim_model::{Model, Site};
+//! use havsim_sim::{Integrator, Simulator};
+//! let model = Model::for_glove("bare").unwrap();
+//! let sites = [Site::Fingers, Site::Palm];
+//! let mut sim = Simulator::new(&model, &sites, 10_000.0, Integrator::Exact).unwrap();
+//! let input = vec![1.0; 256]; // handle acceleration, m/s²
+//! let mut out = vec![0.0; sites.len() * input.len()]; // planar: fingers[..256], palm[..256]
+//! sim.process(&input, &mut out);
+//! let fingers = &out[..256];
+//! assert!(fingers[255].is_finite());
+//! ```
+
+mod expm;
+mod kernels;
+mod modal;
+mod plan;
+
+use std::fmt;
+use std::str::FromStr;
+
+use havsim_model::{Model, Site, StateSpace};
+
+pub use expm::expm;
+pub use plan::{Accuracy, THIRD_OCTAVE_CENTRES_HZ};
+
+use kernels::{DenseKernel, DopriKernel};
+use modal::{ModalBank, ModalForm};
+use plan::Plan;
+
+/// Lowest sample rate accepted, Hz. The W_h band reaches 1400 Hz; below 2.5 kHz its top lies
+/// too close to the Nyquist frequency for any discretisation to represent it.
+pub const MIN_SAMPLE_RATE_HZ: f64 = 2500.0;
+
+/// Sample rate from which the ≤ 0.5 % accuracy target is met (Hz); below it the simulator runs
+/// but reports its measured accuracy in [`Simulator::warnings`].
+pub const FULL_ACCURACY_SAMPLE_RATE_HZ: f64 = 10_000.0;
+
+/// Accuracy target on the magnitude over 6.3–1250 Hz (fraction): 0.5 %.
+pub const ACCURACY_TARGET: f64 = 0.005;
+
+/// How the state is advanced from one sample to the next.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Integrator {
+    /// Exact first-order-hold step in real modal (2×2 block-diagonal) form: O(n) per sample.
+    /// Falls back to [`Integrator::ExactDense`] if the model's state matrix is defective.
+    #[default]
+    Exact,
+    /// The same exact step with the dense n×n matrices: O(n²) per sample. For verification
+    /// and benchmarks; results equal `Exact` to rounding.
+    ExactDense,
+    /// Reference: ode_solvers' adaptive Dopri5, restarted on every sample interval with the
+    /// input linear inside it (rtol 1e-11). Slow (allocates per sample); for checking `Exact`.
+    /// ode_solvers' Dop853 is not offered: in 0.6.2 its coefficient c12 is 0 instead of 1, which
+    /// breaks any time-dependent input.
+    Dopri5,
+}
+
+impl Integrator {
+    /// The name [`FromStr`] accepts.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Integrator::Exact => "exact",
+            Integrator::ExactDense => "exact-dense",
+            Integrator::Dopri5 => "dopri5",
+        }
+    }
+}
+
+impl fmt::Display for Integrator {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl FromStr for Integrator {
+    type Err = SimError;
+    fn from_str(s: &str) -> Result<Integrator, SimError> {
+        match s {
+            "exact" => Ok(Integrator::Exact),
+            "exact-dense" => Ok(Integrator::ExactDense),
+            "dopri5" => Ok(Integrator::Dopri5),
+            "dop853" => Err(SimError::UnknownIntegrator(
+                "dop853 is not offered: ode_solvers 0.6.2's Dop853 has a wrong coefficient (c12 = 0) and mishandles time-dependent input; use exact or dopri5".into(),
+            )),
+            other => Err(SimError::UnknownIntegrator(format!(
+                "unknown integrator '{other}'; integrators are exact, exact-dense, dopri5"
+            ))),
+        }
+    }
+}
+
+/// Why a simulator could not be planned.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    /// The sample rate is below [`MIN_SAMPLE_RATE_HZ`].
+    #[error(
+        "sample rate {sample_rate_hz} Hz is too low: the W_h band reaches 1400 Hz, so havsim needs at least {min} Hz (10 kHz or more for 0.5 % accuracy)",
+        min = MIN_SAMPLE_RATE_HZ
+    )]
+    SampleRateTooLow {
+        /// The rate asked for, Hz.
+        sample_rate_hz: f64,
+    },
+    /// The sample rate is not a finite positive number.
+    #[error("sample rate {0} Hz is not a finite positive number")]
+    InvalidSampleRate(f64),
+    /// No output site was asked for.
+    #[error("no output sites: name at least one site to simulate")]
+    NoSites,
+    /// The model has no such site (e.g. a glove site on the bare model).
+    #[error("{0}")]
+    Site(String),
+    /// An unknown integrator name.
+    #[error("{0}")]
+    UnknownIntegrator(String),
+    /// The fused multi-model kernel needs the modal form, which this model lacks.
+    #[error(
+        "the {0} model's state matrix is defective (no modal form); simulate it with Simulator and Integrator::ExactDense"
+    )]
+    NoModalForm(String),
+}
+
+/// Planning options.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Options {
+    /// Fit the band correction (default true). Off, the simulator is the plain exact
+    /// first-order-hold discretisation (−5 % at 1250 Hz at 10 kHz): useful to compare with
+    /// other FOH simulators (scipy's `lsim`) or to see a step as an exact one-sample ramp.
+    pub band_correction: bool,
+}
+
+impl Default for Options {
+    fn default() -> Options {
+        Options {
+            band_correction: true,
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+enum Kernel {
+    Modal(ModalBank),
+    Dense(DenseKernel),
+    Dopri(Box<DopriKernel>),
+}
+
+fn check_rate(fs: f64) -> Result<(), SimError> {
+    if !fs.is_finite() || fs <= 0.0 {
+        return Err(SimError::InvalidSampleRate(fs));
+    }
+    if fs < MIN_SAMPLE_RATE_HZ {
+        return Err(SimError::SampleRateTooLow { sample_rate_hz: fs });
+    }
+    Ok(())
+}
+
+fn warnings_for(name: &str, fs: f64, acc: &Accuracy) -> Vec<String> {
+    let mut w = Vec::new();
+    let pct = 100.0 * acc.max_magnitude_error;
+    let deg = acc.max_phase_error_rad.to_degrees();
+    if fs < FULL_ACCURACY_SAMPLE_RATE_HZ {
+        w.push(format!(
+            "{name}: sample rate {fs} Hz is below 10 kHz: simulated site accelerations are within {pct:.2} % in magnitude and {deg:.2}° in phase of the model's frequency response over 6.3–1250 Hz (worst at {} Hz, {}); sample at 10 kHz or more for errors below 0.5 %",
+            acc.worst_freq_hz, acc.worst_site
+        ));
+    } else if acc.max_magnitude_error > ACCURACY_TARGET {
+        w.push(format!(
+            "{name}: at {fs} Hz the simulation is within only {pct:.2} % in magnitude ({deg:.2}° in phase) of the model's frequency response over 6.3–1250 Hz (worst at {} Hz, {})",
+            acc.worst_freq_hz, acc.worst_site
+        ));
+    }
+    w
+}
+
+fn state_space(model: &Model, sites: &[Site]) -> Result<StateSpace, SimError> {
+    if sites.is_empty() {
+        return Err(SimError::NoSites);
+    }
+    model.state_space(sites).map_err(SimError::Site)
+}
+
+/// Simulates one model: handle acceleration in, site accelerations out.
+#[derive(Debug, Clone)]
+pub struct Simulator {
+    kernel: Kernel,
+    integrator: Integrator,
+    sites: Vec<Site>,
+    sample_rate_hz: f64,
+    accuracy: Accuracy,
+    warnings: Vec<String>,
+}
+
+impl Simulator {
+    /// Plans the simulation of `model` at `sites` for input sampled at `sample_rate_hz`, with
+    /// the band correction on. Errors below [`MIN_SAMPLE_RATE_HZ`], for an empty or unknown site.
+    pub fn new(
+        model: &Model,
+        sites: &[Site],
+        sample_rate_hz: f64,
+        integrator: Integrator,
+    ) -> Result<Simulator, SimError> {
+        Simulator::with_options(model, sites, sample_rate_hz, integrator, Options::default())
+    }
+
+    /// [`Simulator::new`] with explicit [`Options`].
+    pub fn with_options(
+        model: &Model,
+        sites: &[Site],
+        sample_rate_hz: f64,
+        integrator: Integrator,
+        options: Options,
+    ) -> Result<Simulator, SimError> {
+        check_rate(sample_rate_hz)?;
+        let ss = state_space(model, sites)?;
+        Ok(Simulator::from_state_space(
+            &model.name,
+            &ss,
+            sample_rate_hz,
+            integrator,
+            options,
+        ))
+    }
+
+    fn from_state_space(
+        name: &str,
+        ss: &StateSpace,
+        fs: f64,
+        integrator: Integrator,
+        options: Options,
+    ) -> Simulator {
+        let plan = Plan::new(ss, fs, options.band_correction);
+        let kernel = match integrator {
+            Integrator::Exact => match ModalForm::new(&plan) {
+                Some(m) => Kernel::Modal(ModalBank::new(&[m])),
+                None => Kernel::Dense(DenseKernel::new(&plan)),
+            },
+            Integrator::ExactDense => Kernel::Dense(DenseKernel::new(&plan)),
+            Integrator::Dopri5 => Kernel::Dopri(Box::new(DopriKernel::new(&plan))),
+        };
+        Simulator {
+            kernel,
+            integrator,
+            sites: ss.outputs.clone(),
+            sample_rate_hz: fs,
+            accuracy: plan.accuracy,
+            warnings: warnings_for(name, fs, &plan.accuracy),
+        }
+    }
+
+    /// The output sites, in output order.
+    pub fn sites(&self) -> &[Site] {
+        &self.sites
+    }
+
+    /// Input sample rate, Hz.
+    pub fn sample_rate_hz(&self) -> f64 {
+        self.sample_rate_hz
+    }
+
+    /// The integrator in use.
+    pub fn integrator(&self) -> Integrator {
+        self.integrator
+    }
+
+    /// Measured accuracy of this discretisation against the model's frequency response.
+    pub fn accuracy(&self) -> Accuracy {
+        self.accuracy
+    }
+
+    /// Human-readable warnings (empty at 10 kHz and above for the built-in models). Below
+    /// 10 kHz: the measured accuracy the user gets.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// Consumes `input` (handle acceleration, m/s², the next samples of the stream) and writes
+    /// the site accelerations (m/s²) planar: site `s` of this block at
+    /// `output[s·input.len() .. (s+1)·input.len()]`.
+    ///
+    /// Blocks may have any length (including 0 and 1); the result does not depend on how the
+    /// stream is split. No allocation (except with [`Integrator::Dopri5`]). The stream starts at
+    /// rest with zero input before its first sample.
+    ///
+    /// # Panics
+    /// If `output.len() != sites().len() * input.len()`.
+    pub fn process(&mut self, input: &[f64], output: &mut [f64]) {
+        assert_eq!(
+            output.len(),
+            self.sites.len() * input.len(),
+            "output must hold {} sites × {} samples (planar)",
+            self.sites.len(),
+            input.len()
+        );
+        match &mut self.kernel {
+            Kernel::Modal(k) => k.process(input, output),
+            Kernel::Dense(k) => k.process(input, output),
+            Kernel::Dopri(k) => k.process(input, output),
+        }
+    }
+
+    /// Back to rest (zero state, zero input history), as if newly planned.
+    pub fn reset(&mut self) {
+        match &mut self.kernel {
+            Kernel::Modal(k) => k.reset(),
+            Kernel::Dense(k) => k.reset(),
+            Kernel::Dopri(k) => k.reset(),
+        }
+    }
+}
+
+/// One output row of a [`MultiSimulator`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Output {
+    /// Index of the model in the list given to [`MultiSimulator::new`].
+    pub model: usize,
+    /// The site.
+    pub site: Site,
+}
+
+/// Several models (e.g. bare and two gloves) driven by the same input in one pass, with the
+/// exact modal kernel; all models' 2×2 blocks are stepped together in SIMD lanes.
+#[derive(Debug, Clone)]
+pub struct MultiSimulator {
+    bank: ModalBank,
+    outputs: Vec<Output>,
+    sample_rate_hz: f64,
+    accuracy: Vec<Accuracy>,
+    warnings: Vec<String>,
+}
+
+impl MultiSimulator {
+    /// Plans `models`, each with its sites, for input at `sample_rate_hz` (band correction on).
+    pub fn new(models: &[(&Model, &[Site])], sample_rate_hz: f64) -> Result<Self, SimError> {
+        MultiSimulator::with_options(models, sample_rate_hz, Options::default())
+    }
+
+    /// [`MultiSimulator::new`] with explicit [`Options`].
+    pub fn with_options(
+        models: &[(&Model, &[Site])],
+        sample_rate_hz: f64,
+        options: Options,
+    ) -> Result<Self, SimError> {
+        check_rate(sample_rate_hz)?;
+        if models.is_empty() {
+            return Err(SimError::NoSites);
+        }
+        let mut forms = Vec::new();
+        let mut outputs = Vec::new();
+        let mut accuracy = Vec::new();
+        let mut warnings = Vec::new();
+        for (i, (model, sites)) in models.iter().enumerate() {
+            let ss = state_space(model, sites)?;
+            let plan = Plan::new(&ss, sample_rate_hz, options.band_correction);
+            let form =
+                ModalForm::new(&plan).ok_or_else(|| SimError::NoModalForm(model.name.clone()))?;
+            forms.push(form);
+            outputs.extend(sites.iter().map(|&site| Output { model: i, site }));
+            accuracy.push(plan.accuracy);
+            warnings.extend(warnings_for(&model.name, sample_rate_hz, &plan.accuracy));
+        }
+        Ok(MultiSimulator {
+            bank: ModalBank::new(&forms),
+            outputs,
+            sample_rate_hz,
+            accuracy,
+            warnings,
+        })
+    }
+
+    /// The output rows in order: model 0's sites, then model 1's, …
+    pub fn outputs(&self) -> &[Output] {
+        &self.outputs
+    }
+
+    /// Row index of (`model`, `site`) in the output, if simulated.
+    pub fn row(&self, model: usize, site: Site) -> Option<usize> {
+        self.outputs
+            .iter()
+            .position(|o| o.model == model && o.site == site)
+    }
+
+    /// Input sample rate, Hz.
+    pub fn sample_rate_hz(&self) -> f64 {
+        self.sample_rate_hz
+    }
+
+    /// Measured accuracy per model (see [`Simulator::accuracy`]).
+    pub fn accuracy(&self) -> &[Accuracy] {
+        &self.accuracy
+    }
+
+    /// Warnings of all models (see [`Simulator::warnings`]).
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// Like [`Simulator::process`]: row `r` (see [`MultiSimulator::outputs`]) of this block at
+    /// `output[r·input.len() .. (r+1)·input.len()]`. No allocation.
+    ///
+    /// # Panics
+    /// If `output.len() != outputs().len() * input.len()`.
+    pub fn process(&mut self, input: &[f64], output: &mut [f64]) {
+        debug_assert_eq!(self.bank.n_rows(), self.outputs.len());
+        self.bank.process(input, output);
+    }
+
+    /// Back to rest.
+    pub fn reset(&mut self) {
+        self.bank.reset();
+    }
+}
+
+#[cfg(test)]
+mod tests;

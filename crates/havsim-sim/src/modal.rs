@@ -1,0 +1,337 @@
+//! Real block-diagonal (modal) form of a [`Plan`] and the fused stepping kernel.
+//!
+//! Φ = W·Λ·W⁻¹ with W built from the eigenvectors of A: each complex pair λ = a ± jb with
+//! eigenvector vr ± j·vi contributes the columns (vr, vi) and the 2×2 block
+//! `e^{aT}·[[cos bT, sin bT], [−sin bT, cos bT]]`; real eigenvalues are packed two to a 2×2
+//! diagonal block. In z = W⁻¹·x a step costs O(n) instead of O(n²), the output matrix is folded
+//! in (C·W), and all blocks of several models can be stepped together in SIMD lanes
+//! (`LANES` blocks per group, structure of arrays).
+
+use nalgebra::{Complex, DMatrix, DVector};
+
+use crate::plan::{FEEDTHROUGH_TAPS, Plan};
+
+/// Blocks per group: one 512-bit vector of f64 per coefficient.
+pub(crate) const LANES: usize = 8;
+
+/// The modal form of one plan: 2×2 blocks, their inputs and the folded output rows.
+#[derive(Debug, Clone)]
+pub(crate) struct ModalForm {
+    /// (a11, a12, a21, a22) per block.
+    pub blocks: Vec<[f64; 4]>,
+    /// (g0r, g0i, g1r, g1i) per block: inputs u[k−1] and u[k].
+    pub inputs: Vec<[f64; 4]>,
+    /// Per output row: (cr, ci) per block.
+    pub rows: Vec<Vec<[f64; 2]>>,
+    /// Per output row: feed-through taps.
+    pub e: Vec<[f64; FEEDTHROUGH_TAPS]>,
+}
+
+fn null_vector(a: &DMatrix<f64>, lam: Complex<f64>) -> DVector<Complex<f64>> {
+    let n = a.nrows();
+    let m = DMatrix::from_fn(n, n, |i, j| {
+        let d = if i == j { lam } else { Complex::new(0.0, 0.0) };
+        Complex::new(a[(i, j)], 0.0) - d
+    });
+    let svd = m.svd(false, true);
+    let vt = svd.v_t.expect("v_t requested");
+    let (imin, _) =
+        svd.singular_values
+            .iter()
+            .enumerate()
+            .fold(
+                (0, f64::INFINITY),
+                |b, (i, &s)| if s < b.1 { (i, s) } else { b },
+            );
+    let mut v = DVector::from_fn(n, |j, _| vt[(imin, j)].conj());
+    // Normalise: largest component real and positive, unit norm.
+    let (jmax, _) =
+        v.iter().enumerate().fold(
+            (0, 0.0),
+            |b, (j, c)| if c.norm() > b.1 { (j, c.norm()) } else { b },
+        );
+    let ph = v[jmax].conj() / v[jmax].norm();
+    v *= ph;
+    let nv = v.norm();
+    v / Complex::new(nv, 0.0)
+}
+
+impl ModalForm {
+    /// Decomposes `plan`; `None` if A is defective or too ill-conditioned for the modal form to
+    /// reproduce Φ to 1e-9 (the caller then steps the dense form).
+    pub fn new(plan: &Plan) -> Option<ModalForm> {
+        // Eigenvectors of the balanced D⁻¹·A·D (W = D·W_b): far better conditioned than those
+        // of A, whose position and velocity states differ in scale by ~10⁴.
+        let d = crate::expm::balance(&plan.a);
+        let n = plan.a.nrows();
+        let ab = DMatrix::from_fn(n, n, |i, j| plan.a[(i, j)] * d[j] / d[i]);
+        let a = &ab;
+        let t = 1.0 / plan.sample_rate_hz;
+        let eig = a.clone().complex_eigenvalues();
+        let scale = eig.iter().map(|l| l.norm()).fold(0.0, f64::max);
+        let tol = 1e-9 * scale;
+        let mut complex: Vec<Complex<f64>> = eig.iter().copied().filter(|l| l.im > tol).collect();
+        let mut real: Vec<f64> = eig
+            .iter()
+            .filter(|l| l.im.abs() <= tol)
+            .map(|l| l.re)
+            .collect();
+        complex.sort_by(|x, y| x.norm().total_cmp(&y.norm()));
+        real.sort_by(|x, y| x.total_cmp(y));
+        if 2 * complex.len() + real.len() != n {
+            return None;
+        }
+        let mut w = DMatrix::<f64>::zeros(n, n);
+        let mut blocks = Vec::new();
+        let mut col = 0;
+        for &l in &complex {
+            let v = null_vector(a, l);
+            for i in 0..n {
+                w[(i, col)] = v[i].re;
+                w[(i, col + 1)] = v[i].im;
+            }
+            let r = (l.re * t).exp();
+            let (s, c) = (l.im * t).sin_cos();
+            blocks.push([r * c, r * s, -r * s, r * c]);
+            col += 2;
+        }
+        for pair in real.chunks(2) {
+            for (k, &l) in pair.iter().enumerate() {
+                let v = null_vector(a, Complex::new(l, 0.0));
+                for i in 0..n {
+                    w[(i, col + k)] = v[i].re;
+                }
+            }
+            let l2 = if pair.len() == 2 {
+                (pair[1] * t).exp()
+            } else {
+                0.0
+            };
+            blocks.push([(pair[0] * t).exp(), 0.0, 0.0, l2]);
+            col += 2;
+        }
+        // An odd number of real eigenvalues leaves the last block's second coordinate unused:
+        // W gets a padding column only in the reduced system below (not here).
+        let used = col - (real.len() % 2);
+        let w = DMatrix::from_fn(n, used, |i, j| w[(i, j)] * d[i]);
+        let wi = w.clone().try_inverse()?;
+        // Check W·Λ·W⁻¹ = Φ.
+        let mut lam = DMatrix::<f64>::zeros(used, used);
+        for (b, blk) in blocks.iter().enumerate() {
+            let i = 2 * b;
+            lam[(i, i)] = blk[0];
+            if i + 1 < used {
+                lam[(i, i + 1)] = blk[1];
+                lam[(i + 1, i)] = blk[2];
+                lam[(i + 1, i + 1)] = blk[3];
+            }
+        }
+        let recon = &w * &lam * &wi;
+        if (&recon - &plan.phi).norm() > 1e-9 * plan.phi.norm() {
+            return None;
+        }
+        let g0 = &wi * &plan.gamma0;
+        let g1 = &wi * &plan.gamma1;
+        let cw = &plan.c * &w;
+        let get = |v: &DVector<f64>, i: usize| if i < used { v[i] } else { 0.0 };
+        let inputs = (0..blocks.len())
+            .map(|b| {
+                [
+                    get(&g0, 2 * b),
+                    get(&g0, 2 * b + 1),
+                    get(&g1, 2 * b),
+                    get(&g1, 2 * b + 1),
+                ]
+            })
+            .collect();
+        let rows = (0..cw.nrows())
+            .map(|r| {
+                (0..blocks.len())
+                    .map(|b| {
+                        let ci = if 2 * b + 1 < used {
+                            cw[(r, 2 * b + 1)]
+                        } else {
+                            0.0
+                        };
+                        [cw[(r, 2 * b)], ci]
+                    })
+                    .collect()
+            })
+            .collect();
+        let e = (0..plan.e.nrows())
+            .map(|r| std::array::from_fn(|m| plan.e[(r, m)]))
+            .collect();
+        Some(ModalForm {
+            blocks,
+            inputs,
+            rows,
+            e,
+        })
+    }
+}
+
+/// `LANES` 2×2 blocks, structure of arrays, with their state.
+#[derive(Debug, Clone, Default)]
+struct Group {
+    a11: [f64; LANES],
+    a12: [f64; LANES],
+    a21: [f64; LANES],
+    a22: [f64; LANES],
+    g0r: [f64; LANES],
+    g0i: [f64; LANES],
+    g1r: [f64; LANES],
+    g1i: [f64; LANES],
+    zr: [f64; LANES],
+    zi: [f64; LANES],
+}
+
+/// One output row: its model's groups and the folded output coefficients.
+#[derive(Debug, Clone)]
+struct Row {
+    first_group: usize,
+    cr: Vec<[f64; LANES]>,
+    ci: Vec<[f64; LANES]>,
+    e: [f64; FEEDTHROUGH_TAPS],
+}
+
+/// Several modal forms stepped together from one input stream.
+#[derive(Debug, Clone)]
+pub(crate) struct ModalBank {
+    groups: Vec<Group>,
+    rows: Vec<Row>,
+    /// u[k−1], u[k−2].
+    u1: f64,
+    u2: f64,
+}
+
+impl ModalBank {
+    pub fn new(forms: &[ModalForm]) -> ModalBank {
+        let mut groups = Vec::new();
+        let mut rows = Vec::new();
+        for f in forms {
+            let first = groups.len();
+            let ng = f.blocks.len().div_ceil(LANES);
+            for gi in 0..ng {
+                let mut g = Group::default();
+                for l in 0..LANES {
+                    let b = gi * LANES + l;
+                    if b < f.blocks.len() {
+                        let [a11, a12, a21, a22] = f.blocks[b];
+                        let [g0r, g0i, g1r, g1i] = f.inputs[b];
+                        (g.a11[l], g.a12[l], g.a21[l], g.a22[l]) = (a11, a12, a21, a22);
+                        (g.g0r[l], g.g0i[l], g.g1r[l], g.g1i[l]) = (g0r, g0i, g1r, g1i);
+                    }
+                }
+                groups.push(g);
+            }
+            for (r, coefs) in f.rows.iter().enumerate() {
+                let mut cr = vec![[0.0; LANES]; ng];
+                let mut ci = vec![[0.0; LANES]; ng];
+                for (b, c) in coefs.iter().enumerate() {
+                    cr[b / LANES][b % LANES] = c[0];
+                    ci[b / LANES][b % LANES] = c[1];
+                }
+                rows.push(Row {
+                    first_group: first,
+                    cr,
+                    ci,
+                    e: f.e[r],
+                });
+            }
+        }
+        ModalBank {
+            groups,
+            rows,
+            u1: 0.0,
+            u2: 0.0,
+        }
+    }
+
+    pub fn n_rows(&self) -> usize {
+        self.rows.len()
+    }
+
+    pub fn reset(&mut self) {
+        for g in &mut self.groups {
+            g.zr = [0.0; LANES];
+            g.zi = [0.0; LANES];
+        }
+        self.u1 = 0.0;
+        self.u2 = 0.0;
+    }
+
+    /// Planar output: row r of sample k at `output[r·len + k]`.
+    pub fn process(&mut self, input: &[f64], output: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                // SAFETY: the features were detected at run time.
+                return unsafe { self.process_avx512(input, output) };
+            }
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                // SAFETY: the features were detected at run time.
+                return unsafe { self.process_avx2(input, output) };
+            }
+        }
+        self.process_generic(input, output)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    unsafe fn process_avx512(&mut self, input: &[f64], output: &mut [f64]) {
+        self.process_generic(input, output)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn process_avx2(&mut self, input: &[f64], output: &mut [f64]) {
+        self.process_generic(input, output)
+    }
+
+    /// The kernel. Every path computes the same operations in the same order (`mul_add` is
+    /// fused everywhere), so results do not depend on the CPU path or on block boundaries.
+    #[inline(always)]
+    fn process_generic(&mut self, input: &[f64], output: &mut [f64]) {
+        let len = input.len();
+        assert_eq!(
+            output.len(),
+            self.rows.len() * len,
+            "output must hold {} rows × {} samples (planar)",
+            self.rows.len(),
+            len
+        );
+        let (mut u1, mut u2) = (self.u1, self.u2);
+        for (k, &u) in input.iter().enumerate() {
+            for g in self.groups.iter_mut() {
+                for l in 0..LANES {
+                    let (zr, zi) = (g.zr[l], g.zi[l]);
+                    let inr = g.g1r[l].mul_add(u, g.g0r[l] * u1);
+                    let ini = g.g1i[l].mul_add(u, g.g0i[l] * u1);
+                    g.zr[l] = g.a11[l].mul_add(zr, g.a12[l].mul_add(zi, inr));
+                    g.zi[l] = g.a21[l].mul_add(zr, g.a22[l].mul_add(zi, ini));
+                }
+            }
+            for (r, row) in self.rows.iter().enumerate() {
+                let mut acc = [0.0f64; LANES];
+                for (j, (cr, ci)) in row.cr.iter().zip(&row.ci).enumerate() {
+                    let g = &self.groups[row.first_group + j];
+                    for l in 0..LANES {
+                        acc[l] = cr[l].mul_add(g.zr[l], ci[l].mul_add(g.zi[l], acc[l]));
+                    }
+                }
+                let s = ((acc[0] + acc[4]) + (acc[2] + acc[6]))
+                    + ((acc[1] + acc[5]) + (acc[3] + acc[7]));
+                let fir = row.e[0].mul_add(u, row.e[1].mul_add(u1, row.e[2] * u2));
+                output[r * len + k] = s + fir;
+            }
+            u2 = u1;
+            u1 = u;
+        }
+        self.u1 = u1;
+        self.u2 = u2;
+    }
+}

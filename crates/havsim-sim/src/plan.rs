@@ -1,0 +1,354 @@
+//! Exact first-order-hold discretisation and the band correction.
+//!
+//! # Discretisation
+//! For `ẋ = A·x + B·u` with u linear between samples, one step of length T is exact:
+//! `x[k+1] = Φ·x[k] + Γ0·u[k] + Γ1·u[k+1]`, and Φ, Γ0, Γ1 are blocks of one matrix exponential
+//! of an augmented matrix (Van Loan). We use the 3n-wide form
+//! `exp([[A·T, I·T, 0], [0, 0, I], [0, 0, 0]]) = [[Φ, Q0+Q1, Q1], …]`, so that
+//! Γ0 = Q0·B and Γ1 = Q1·B for *any* input vector B (the band correction below needs that).
+//!
+//! # Band correction
+//! A sampled input does not say what happens between samples; the frequency-domain truth
+//! `T_site(jω)` corresponds to the band-limited reading of the samples, which first-order hold
+//! approximates with a sinc² droop (−5 % at 1250 Hz at 10 kHz). The correction keeps the exact
+//! FOH step of the same A (same poles, same stability) and fits, by weighted linear least squares
+//! over 0.5 Hz … min(1400 Hz, 0.35·fs), a replacement input vector B′ and a three-tap causal
+//! feed-through FIR E per site, so that the discrete response
+//! `H_d(z) = C·(zI − Φ)⁻¹·(Q0 + z·Q1)·B′ + Σ_m E_m·z⁻ᵐ` matches `T_site(jω)` in magnitude
+//! and phase. DC is pinned (static gain exact). The corrected simulator is therefore *the exact
+//! FOH simulation of the continuous system (A, B′, C) plus a causal FIR on the input*: any
+//! integrator (ode_solvers' Dopri5 included) can run the identical pipeline. No latency.
+
+use nalgebra::{Complex, DMatrix, DVector};
+
+use crate::expm::expm;
+use havsim_model::{Site, StateSpace};
+
+/// One-third-octave band centres over which accuracy is measured (Hz), the W_h band
+/// 6.3–1250 Hz (ISO 5349-1 Table A.2).
+pub const THIRD_OCTAVE_CENTRES_HZ: [f64; 24] = [
+    6.3, 8.0, 10.0, 12.5, 16.0, 20.0, 25.0, 31.5, 40.0, 50.0, 63.0, 80.0, 100.0, 125.0, 160.0,
+    200.0, 250.0, 315.0, 400.0, 500.0, 630.0, 800.0, 1000.0, 1250.0,
+];
+
+/// Number of feed-through taps of the band correction (u[k], u[k−1], u[k−2]).
+pub const FEEDTHROUGH_TAPS: usize = 3;
+
+/// How closely the discrete simulator reproduces the model's frequency response
+/// (`Model::transmissibility`) over the one-third-octave centres 6.3–1250 Hz, every site.
+/// Computed analytically from the discrete transfer function when the simulator is planned.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Accuracy {
+    /// Worst | |H_d| / |T_site| − 1 |, as a fraction (0.005 = 0.5 %).
+    pub max_magnitude_error: f64,
+    /// Worst |arg(H_d / T_site)|, radians.
+    pub max_phase_error_rad: f64,
+    /// Band centre (Hz) where the magnitude error is worst.
+    pub worst_freq_hz: f64,
+    /// Site where the magnitude error is worst.
+    pub worst_site: Site,
+}
+
+/// Everything a kernel needs: `x[k] = Φ·x[k−1] + Γ0·u[k−1] + Γ1·u[k]`,
+/// `y[k] = C·x[k] + Σ_m E[:, m]·u[k−m]`.
+#[derive(Debug, Clone)]
+pub(crate) struct Plan {
+    pub sample_rate_hz: f64,
+    pub a: DMatrix<f64>,
+    /// Input vector of the continuous system actually simulated (B′ when corrected, else B).
+    pub b: DVector<f64>,
+    pub c: DMatrix<f64>,
+    pub phi: DMatrix<f64>,
+    pub gamma0: DVector<f64>,
+    pub gamma1: DVector<f64>,
+    /// Feed-through FIR, sites × FEEDTHROUGH_TAPS (zero when uncorrected).
+    pub e: DMatrix<f64>,
+    pub outputs: Vec<Site>,
+    pub accuracy: Accuracy,
+}
+
+/// Φ, Q0, Q1 for step T (see the module doc).
+pub(crate) fn foh_matrices(a: &DMatrix<f64>, t: f64) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+    let n = a.nrows();
+    let mut m = DMatrix::zeros(3 * n, 3 * n);
+    m.view_mut((0, 0), (n, n)).copy_from(&(a * t));
+    for i in 0..n {
+        m[(i, n + i)] = t;
+        m[(n + i, 2 * n + i)] = 1.0;
+    }
+    let e = expm(&m);
+    let phi = e.view((0, 0), (n, n)).into_owned();
+    let q1 = e.view((0, 2 * n), (n, n)).into_owned();
+    let q0 = e.view((0, n), (n, n)) - &q1;
+    (phi, q0, q1)
+}
+
+fn cx(v: f64) -> Complex<f64> {
+    Complex::new(v, 0.0)
+}
+
+/// `C·(zI − Φ)⁻¹·M` for complex z, M real n×k.
+fn resolvent_times(
+    phi: &DMatrix<f64>,
+    c: &DMatrix<f64>,
+    m: &DMatrix<Complex<f64>>,
+    z: Complex<f64>,
+) -> DMatrix<Complex<f64>> {
+    let n = phi.nrows();
+    let zi = DMatrix::from_fn(n, n, |i, j| {
+        let d = if i == j { z } else { cx(0.0) };
+        d - cx(phi[(i, j)])
+    });
+    let x = zi
+        .lu()
+        .solve(m)
+        .expect("zI − Φ is singular on the unit circle");
+    c.map(cx) * x
+}
+
+impl Plan {
+    /// Plans the simulation of `ss` at `sample_rate_hz`; `correct` enables the band correction.
+    pub fn new(ss: &StateSpace, sample_rate_hz: f64, correct: bool) -> Plan {
+        let t = 1.0 / sample_rate_hz;
+        let (phi, q0, q1) = foh_matrices(&ss.a, t);
+        let s = ss.c.nrows();
+        let (b, e) = if correct {
+            fit_correction(ss, sample_rate_hz, &phi, &q0, &q1)
+        } else {
+            (ss.b.clone(), DMatrix::zeros(s, FEEDTHROUGH_TAPS))
+        };
+        let gamma0 = &q0 * &b;
+        let gamma1 = &q1 * &b;
+        let mut plan = Plan {
+            sample_rate_hz,
+            a: ss.a.clone(),
+            b,
+            c: ss.c.clone(),
+            phi,
+            gamma0,
+            gamma1,
+            e,
+            outputs: ss.outputs.clone(),
+            accuracy: Accuracy {
+                max_magnitude_error: 0.0,
+                max_phase_error_rad: 0.0,
+                worst_freq_hz: 0.0,
+                worst_site: ss.outputs.first().copied().unwrap_or(Site::Fingers),
+            },
+        };
+        plan.accuracy = plan.measure(ss, &THIRD_OCTAVE_CENTRES_HZ);
+        plan
+    }
+
+    /// Discrete frequency response of every output at `freq_hz`.
+    pub fn response(&self, freq_hz: f64) -> Vec<Complex<f64>> {
+        let z = Complex::from_polar(
+            1.0,
+            2.0 * std::f64::consts::PI * freq_hz / self.sample_rate_hz,
+        );
+        let g = DMatrix::from_fn(self.phi.nrows(), 1, |i, _| {
+            cx(self.gamma0[i]) + z * self.gamma1[i]
+        });
+        let r = resolvent_times(&self.phi, &self.c, &g, z);
+        (0..self.c.nrows())
+            .map(|s| {
+                let mut h = r[(s, 0)];
+                for m in 0..FEEDTHROUGH_TAPS {
+                    h += cx(self.e[(s, m)]) * z.powi(-(m as i32));
+                }
+                h
+            })
+            .collect()
+    }
+
+    /// Worst error of [`Plan::response`] against the continuous truth over `freqs`.
+    pub fn measure(&self, ss: &StateSpace, freqs: &[f64]) -> Accuracy {
+        let mut acc = self.accuracy;
+        acc.max_magnitude_error = 0.0;
+        acc.max_phase_error_rad = 0.0;
+        for &f in freqs {
+            let truth = ss.freqresp(f).expect("continuous response");
+            for (s, h) in self.response(f).into_iter().enumerate() {
+                let r = h / truth[s];
+                let mag = (r.norm() - 1.0).abs();
+                if mag > acc.max_magnitude_error {
+                    acc.max_magnitude_error = mag;
+                    acc.worst_freq_hz = f;
+                    acc.worst_site = self.outputs[s];
+                }
+                acc.max_phase_error_rad = acc.max_phase_error_rad.max(r.arg().abs());
+            }
+        }
+        acc
+    }
+}
+
+/// A⁻¹·b with row and column equilibration and one step of iterative refinement: A mixes
+/// positions and velocities (entries from 1 to 10⁸), which plain LU turns into ~1e-9 errors.
+fn solve_equilibrated(a: &DMatrix<f64>, b: &DVector<f64>) -> DVector<f64> {
+    let n = a.nrows();
+    let r: Vec<f64> = (0..n)
+        .map(|i| {
+            1.0 / a
+                .row(i)
+                .iter()
+                .fold(0.0f64, |m, v| m.max(v.abs()))
+                .max(1e-300)
+        })
+        .collect();
+    let ar = DMatrix::from_fn(n, n, |i, j| a[(i, j)] * r[i]);
+    let c: Vec<f64> = (0..n)
+        .map(|j| {
+            1.0 / ar
+                .column(j)
+                .iter()
+                .fold(0.0f64, |m, v| m.max(v.abs()))
+                .max(1e-300)
+        })
+        .collect();
+    let s = DMatrix::from_fn(n, n, |i, j| ar[(i, j)] * c[j]);
+    let lu = s.clone().lu();
+    let rb = DVector::from_fn(n, |i, _| b[i] * r[i]);
+    let mut y = lu.solve(&rb).expect("A is singular");
+    let res = &rb - &s * &y;
+    y += lu.solve(&res).expect("A is singular");
+    DVector::from_fn(n, |j, _| y[j] * c[j])
+}
+
+/// Weighted least-squares fit of B′ and E (module doc). Returns (B′, E).
+fn fit_correction(
+    ss: &StateSpace,
+    fs: f64,
+    phi: &DMatrix<f64>,
+    q0: &DMatrix<f64>,
+    q1: &DMatrix<f64>,
+) -> (DVector<f64>, DMatrix<f64>) {
+    let n = phi.nrows();
+    let s = ss.c.nrows();
+    let nt = FEEDTHROUGH_TAPS;
+    let nu = n + s * nt;
+    let fb = (1400.0f64).min(0.35 * fs);
+    // (frequency, weight): in band (log-spaced), above band (lightly, to keep it tame), DC.
+    let mut grid: Vec<(f64, f64)> = Vec::new();
+    let nb = 200;
+    for i in 0..nb {
+        let f = 0.5 * (fb / 0.5f64).powf(i as f64 / (nb - 1) as f64);
+        grid.push((f, 1.0));
+    }
+    let no = 60;
+    for i in 0..no {
+        let f = fb + (0.45 * fs - fb) * i as f64 / (no - 1) as f64;
+        grid.push((f, 1e-3));
+    }
+    grid.push((0.0, 1e4));
+    let rows = grid.len() * s * 2;
+    let mut lhs = DMatrix::<f64>::zeros(rows, nu);
+    let mut rhs = DVector::<f64>::zeros(rows);
+    let q0c = q0.map(cx);
+    let q1c = q1.map(cx);
+    let dc = {
+        // Static gain −C·A⁻¹·B.
+        let x = solve_equilibrated(&ss.a, &ss.b);
+        -(&ss.c * x)
+    };
+    let mut r = 0;
+    for &(f, w) in &grid {
+        let truth: Vec<Complex<f64>> = if f == 0.0 {
+            dc.iter().map(|&v| cx(v)).collect()
+        } else {
+            ss.freqresp(f).expect("continuous response")
+        };
+        let z = Complex::from_polar(1.0, 2.0 * std::f64::consts::PI * f / fs);
+        let m = &q0c + &q1c * z;
+        let res = resolvent_times(phi, &ss.c, &m, z);
+        let peak = truth.iter().map(|t| t.norm()).fold(0.0, f64::max);
+        for si in 0..s {
+            let sc = w / truth[si].norm().max(1e-6 * peak).max(1e-300);
+            let mut row = vec![Complex::new(0.0, 0.0); nu];
+            for j in 0..n {
+                row[j] = res[(si, j)];
+            }
+            for m in 0..nt {
+                row[n + si * nt + m] = z.powi(-(m as i32));
+            }
+            for (j, v) in row.iter().enumerate() {
+                lhs[(r, j)] = v.re * sc;
+                lhs[(r + 1, j)] = v.im * sc;
+            }
+            rhs[r] = truth[si].re * sc;
+            rhs[r + 1] = truth[si].im * sc;
+            r += 2;
+        }
+    }
+    // Column scaling, then a truncated-SVD solve (the columns are nearly dependent).
+    let scale: Vec<f64> = (0..nu)
+        .map(|j| {
+            let v = lhs.column(j).norm();
+            if v > 0.0 { v } else { 1.0 }
+        })
+        .collect();
+    for (j, sj) in scale.iter().enumerate() {
+        lhs.column_mut(j).iter_mut().for_each(|v| *v /= sj);
+    }
+    let svd = lhs.svd(true, true);
+    let smax = svd.singular_values.max();
+    let sol = svd
+        .solve(&rhs, 1e-13 * smax)
+        .expect("SVD solve of the band-correction fit");
+    let b = DVector::from_fn(n, |i, _| sol[i] / scale[i]);
+    let mut e = DMatrix::from_fn(s, nt, |si, m| sol[n + si * nt + m] / scale[n + si * nt + m]);
+    // Pin the static gain exactly: H_d(1) = C·(I − Φ)⁻¹·(Q0 + Q1)·B′ + Σ_m E_m = −C·A⁻¹·B.
+    let id = DMatrix::<f64>::identity(n, n);
+    let x = (&id - phi)
+        .lu()
+        .solve(&((q0 + q1) * &b))
+        .expect("I − Φ is singular");
+    let h1 = &ss.c * x;
+    for si in 0..s {
+        let sum: f64 = e.row(si).iter().sum();
+        e[(si, 0)] += dc[si] - h1[si] - sum;
+    }
+    (b, e)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use havsim_model::Model;
+
+    #[test]
+    fn van_loan_forms_agree() {
+        // The (n+2)-wide augmented matrix of the brief gives the same Γ0, Γ1 as Q0·B, Q1·B.
+        let m = Model::for_glove("air-bladder").unwrap();
+        let ss = m.state_space(&m.sites()).unwrap();
+        let n = ss.a.nrows();
+        let t = 1.0 / 12_800.0;
+        let mut aug = DMatrix::zeros(n + 2, n + 2);
+        aug.view_mut((0, 0), (n, n)).copy_from(&(&ss.a * t));
+        for i in 0..n {
+            aug[(i, n)] = ss.b[i] * t;
+        }
+        aug[(n, n + 1)] = 1.0;
+        let e = expm(&aug);
+        let g1 = e.view((0, n + 1), (n, 1)).into_owned();
+        let g0 = e.view((0, n), (n, 1)) - &g1;
+        let (phi, q0, q1) = foh_matrices(&ss.a, t);
+        let rel = |a: &DMatrix<f64>, b: &DMatrix<f64>| (a - b).norm() / b.norm();
+        assert!(rel(&phi, &e.view((0, 0), (n, n)).into_owned()) < 1e-12);
+        assert!((&q0 * &ss.b - g0.column(0)).norm() < 1e-11 * g0.norm());
+        assert!((&q1 * &ss.b - g1.column(0)).norm() < 1e-11 * g1.norm());
+    }
+
+    #[test]
+    fn freqresp_is_model_transmissibility() {
+        let m = Model::for_glove("gel-filled").unwrap();
+        let ss = m.state_space(&m.sites()).unwrap();
+        for f in [6.3, 100.0, 1250.0] {
+            let h = ss.freqresp(f).unwrap();
+            for (i, s) in ss.outputs.iter().enumerate() {
+                let t = m.transmissibility(*s, f).unwrap();
+                assert!((h[i] - t).norm() < 1e-9 * t.norm());
+            }
+        }
+    }
+}
