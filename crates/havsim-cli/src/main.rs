@@ -25,6 +25,18 @@ enum Command {
     Transmissibility(cmd::transmissibility::Args),
     /// The model: coordinates, parameters, natural frequencies, damping ratios.
     Model(cmd::model::Args),
+    /// Replay a signal through the model: W_h-weighted vibration at handle, fingers, palm, forearm.
+    Replay(cmd::replay::Args),
+    /// Write the simulated site acceleration time series to WAV or CSV.
+    Simulate(cmd::simulate::Args),
+    /// Generate a synthetic tool signal.
+    Synth(cmd::synth::Args),
+    /// Daily exposure A(8), HSE points and time to the action and limit values.
+    Exposure(cmd::exposure::Args),
+    /// Virtual ISO 10819-style glove test (model estimate, not a certification).
+    GloveTest(cmd::glove_test::Args),
+    /// Every tool x glove of a scenario in parallel: which glove helps where, the day's A(8).
+    Batch(cmd::batch::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -32,11 +44,25 @@ fn main() -> std::process::ExitCode {
     let result = match cli.command {
         Command::Transmissibility(a) => cmd::transmissibility::run(a),
         Command::Model(a) => cmd::model::run(a),
+        Command::Replay(a) => cmd::replay::run(a),
+        Command::Simulate(a) => cmd::simulate::run(a),
+        Command::Synth(a) => cmd::synth::run(a),
+        Command::Exposure(a) => cmd::exposure::run(a),
+        Command::GloveTest(a) => cmd::glove_test::run(a),
+        Command::Batch(a) => cmd::batch::run(a),
     };
     match result {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("havsim: error: {e:#}");
+            // The chain, without causes that the message above already quotes.
+            let mut msg = e.to_string();
+            for cause in e.chain().skip(1) {
+                let c = cause.to_string();
+                if !msg.contains(&c) {
+                    msg = format!("{msg}: {c}");
+                }
+            }
+            eprintln!("havsim: error: {msg}");
             std::process::ExitCode::from(2)
         }
     }

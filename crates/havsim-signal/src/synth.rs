@@ -673,10 +673,21 @@ impl Synth {
     /// Builds the signal: validates the parameters, runs the measuring pass (one pass over the
     /// whole duration, no storage) and prepares the real pass.
     pub fn new(profile: Profile, params: ProfileParams) -> Result<Self, SignalError> {
-        params.validate(profile)?;
-        let fs = params.sample_rate_hz;
-        let frames = params.frames();
+        let mut params = params;
         let mut notes = vec![format!("{}", profile.description())];
+        // A profile's default broadband edge may lie above what a low sample rate can carry:
+        // lower it (and say so) rather than refuse; an edge the user set is checked as given.
+        let default_hi = ProfileParams::new(profile).f_hi_hz;
+        let fs = params.sample_rate_hz;
+        if params.f_hi_hz == default_hi && fs.is_finite() && default_hi >= 0.45 * fs {
+            params.f_hi_hz = 0.4 * fs;
+            notes.push(format!(
+                "broadband upper edge lowered from {default_hi} Hz to {} Hz for the {fs} Hz sample rate",
+                params.f_hi_hz
+            ));
+        }
+        params.validate(profile)?;
+        let frames = params.frames();
         let mut gen1 = Gen::new(profile, &params, &mut notes);
         let level = params.level(profile);
         let settle = ((params.settle_s * fs).round() as u64).min(frames.saturating_sub(1));

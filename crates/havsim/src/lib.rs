@@ -7,6 +7,20 @@
 //!
 //! - [`models`]: which models a job runs (bare and gloves, from built-ins or files).
 //! - [`response`]: transmissibility sweeps in the frequency domain.
+//! - [`replay`]: a signal through every model, ISO 5349 metrics at the handle and each site.
+//! - [`exposure`]: a working day's A(8), HSE points, time to the action and limit values.
+//! - [`glove_test`]: the virtual ISO 10819-style glove test.
+//! - [`simulate`]: site acceleration time series.
+//! - [`scenario`], [`batch`]: a working day of tools × gloves, in parallel.
 
+pub mod batch;
+mod error;
+pub mod exposure;
+pub mod glove_test;
 pub mod models;
+pub mod replay;
 pub mod response;
+pub mod scenario;
+pub mod simulate;
+
+pub use error::JobError;

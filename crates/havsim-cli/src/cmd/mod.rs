@@ -1,6 +1,12 @@
 //! One module per subcommand: parse arguments, call the job, format the result.
 
+pub mod batch;
+pub mod exposure;
+pub mod glove_test;
 pub mod model;
+pub mod replay;
+pub mod simulate;
+pub mod synth;
 pub mod transmissibility;
 
 use std::path::PathBuf;
@@ -24,5 +30,55 @@ impl ModelArgs {
             self.model_file.as_deref(),
             &self.gloves,
         )?)
+    }
+}
+
+/// How to read a signal file, shared by every command that reads one.
+#[derive(clap::Args, Debug, Clone)]
+pub struct SignalArgs {
+    /// The channel that drives the model (the z_h axis): a name or a 1-based number. Default:
+    /// the only channel; with several, z (or the last one, z by convention).
+    #[arg(long, value_name = "N|NAME")]
+    pub channel: Option<String>,
+    /// Units of float WAV samples and CSV values: m/s2 or g.
+    #[arg(long, default_value = "m/s2", value_name = "m/s2|g")]
+    pub units: String,
+    /// Acceleration at full scale, in --units: required for integer WAV files.
+    #[arg(long, value_name = "A")]
+    pub scale: Option<f64>,
+    /// Sample rate, Hz, for a CSV file without a time column.
+    #[arg(long = "fs", value_name = "HZ")]
+    pub sample_rate_hz: Option<f64>,
+    /// ISO 5349-2 factor (1.0–1.7) to estimate a_hv from a single measured axis.
+    #[arg(long, default_value_t = 1.0, value_name = "K")]
+    pub axis_factor: f64,
+}
+
+impl SignalArgs {
+    /// The reader options these arguments describe.
+    pub fn read_options(&self) -> anyhow::Result<havsim_signal::ReadOptions> {
+        Ok(havsim_signal::ReadOptions {
+            channel: self.channel.clone(),
+            units: self.units.parse()?,
+            scale: self.scale,
+            sample_rate_hz: self.sample_rate_hz,
+            axis_factor: self.axis_factor,
+        })
+    }
+}
+
+/// `exact` or `dopri5`, for clap.
+pub fn parse_integrator(s: &str) -> Result<havsim_sim::Integrator, String> {
+    s.parse::<havsim_sim::Integrator>()
+        .map_err(|e| e.to_string())
+}
+
+/// Prints the signal's notes and warnings to stderr, where they do not mix with results.
+pub fn report_warnings(notes: &[String], warnings: &[String]) {
+    for n in notes {
+        eprintln!("havsim: note: {n}");
+    }
+    for w in warnings {
+        eprintln!("havsim: warning: {w}");
     }
 }

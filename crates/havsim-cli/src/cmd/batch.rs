@@ -1,0 +1,374 @@
+//! `havsim batch`.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{Context, Result};
+use havsim::batch::{BatchResult, run_batch};
+use havsim::response::{default_sweep, transmissibility};
+use havsim::scenario::Scenario;
+use havsim_model::Model;
+
+use crate::output::{self, Format, Table, sig};
+use crate::plot::{Panel, Series, grouped_bars, log_log_panels};
+
+/// Evaluate every tool × glove of a scenario in parallel: which glove helps which part of the
+/// hand, by how much, and the day's A(8).
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// The scenario file (TOML; see scenarios/README.md).
+    scenario: PathBuf,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_name = "N")]
+    jobs: Option<usize>,
+    /// Folder for the results, plots and report.md (default: the scenario's `out`, if any).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Output format on stdout.
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    format: Format,
+}
+
+fn slug(s: &str) -> String {
+    let s: String = s
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() {
+                c.to_ascii_lowercase()
+            } else {
+                '-'
+            }
+        })
+        .collect();
+    s.split('-')
+        .filter(|p| !p.is_empty())
+        .collect::<Vec<_>>()
+        .join("-")
+}
+
+fn pct(c: Option<f64>) -> String {
+    c.map_or_else(|| "-".into(), |c| format!("{c:+.1}"))
+}
+
+/// The per-tool table: tool, glove, site, a_w, change, A(8).
+fn tool_table(r: &BatchResult) -> Table {
+    let mut t = Table::new(&[
+        ("tool", ""),
+        ("glove", ""),
+        ("site", ""),
+        ("a_w_rms", "m/s2"),
+        ("change_vs_bare", "%"),
+        ("a8", "m/s2"),
+    ]);
+    for tool in &r.tools {
+        for row in &tool.results {
+            t.push(vec![
+                tool.tool.clone(),
+                row.glove.clone(),
+                row.site.clone(),
+                sig(row.a_w_rms, 4),
+                pct(row.change_vs_bare_pct),
+                sig(row.a8, 3),
+            ]);
+        }
+    }
+    t
+}
+
+fn day_table(r: &BatchResult) -> Table {
+    let mut t = Table::new(&[
+        ("glove", ""),
+        ("site", ""),
+        ("day_a8", "m/s2"),
+        ("change_vs_bare", "%"),
+    ]);
+    for d in &r.day {
+        t.push(vec![
+            d.glove.clone(),
+            d.site.clone(),
+            sig(d.a8, 3),
+            pct(d.change_vs_bare_pct),
+        ]);
+    }
+    t
+}
+
+fn ranking_table(r: &BatchResult) -> Table {
+    let mut t = Table::new(&[("tool", ""), ("site", ""), ("gloves_best_first", "")]);
+    for tool in &r.tools {
+        for rk in &tool.ranking {
+            let list: Vec<String> = rk
+                .gloves
+                .iter()
+                .zip(&rk.a_w_rms)
+                .map(|(g, a)| format!("{g} ({})", sig(*a, 3)))
+                .collect();
+            t.push(vec![tool.tool.clone(), rk.site.clone(), list.join(" < ")]);
+        }
+    }
+    t
+}
+
+fn render(r: &BatchResult, format: Format) -> Result<String> {
+    Ok(match format {
+        Format::Json => output::json(r)?,
+        Format::Csv => {
+            let mut t = Table::new(&[
+                ("tool", ""),
+                ("glove", ""),
+                ("site", ""),
+                ("a_w_rms", ""),
+                ("change_vs_bare_pct", ""),
+                ("a8", ""),
+                ("duration_h", ""),
+            ]);
+            for tool in &r.tools {
+                for row in &tool.results {
+                    t.push(vec![
+                        tool.tool.clone(),
+                        row.glove.clone(),
+                        row.site.clone(),
+                        format!("{:.6e}", row.a_w_rms),
+                        row.change_vs_bare_pct
+                            .map_or_else(String::new, |c| format!("{c:.3}")),
+                        format!("{:.6e}", row.a8),
+                        format!("{}", tool.duration_h),
+                    ]);
+                }
+            }
+            t.render_csv()
+        }
+        f => {
+            let heading = |s: &str| {
+                if f == Format::Markdown {
+                    format!("\n## {s}\n\n")
+                } else {
+                    format!("\n{s}\n")
+                }
+            };
+            let mut out = String::new();
+            if f == Format::Markdown {
+                out.push_str(&format!("# Batch glove evaluation: {}\n", r.scenario));
+            } else {
+                out.push_str(&format!(
+                    "scenario {}: {} tools x {} gloves\n",
+                    r.scenario,
+                    r.tools.len() + r.failures.iter().filter(|x| x.glove.is_none()).count(),
+                    r.gloves.len()
+                ));
+            }
+            out.push_str(&heading(
+                "Per tool, glove and site (a8 for the tool's daily duration)",
+            ));
+            out.push_str(&tool_table(r).render(f));
+            out.push_str(&heading(
+                "The day, all tools (A(8) at the handle is the compliance value)",
+            ));
+            out.push_str(&day_table(r).render(f));
+            out.push_str(&heading(
+                "Gloves ranked per tool and site (lowest a_w first)",
+            ));
+            out.push_str(&ranking_table(r).render(f));
+            if !r.failures.is_empty() {
+                out.push_str(&heading("Failed"));
+                for x in &r.failures {
+                    out.push_str(&format!(
+                        "- {}{}: {}\n",
+                        x.tool,
+                        x.glove
+                            .as_ref()
+                            .map(|g| format!(" ({g})"))
+                            .unwrap_or_default(),
+                        x.error
+                    ));
+                }
+            }
+            out.push_str(&format!("\n{}\n", r.note));
+            out
+        }
+    })
+}
+
+fn write_outputs(dir: &Path, r: &BatchResult, models: &[Model]) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("cannot create the output folder {}", dir.display()))?;
+    let mut written = Vec::new();
+    let mut put = |name: &str, text: &str| -> Result<()> {
+        let p = dir.join(name);
+        output::write_atomic(&p, text.as_bytes())?;
+        written.push(p);
+        Ok(())
+    };
+    put("results.csv", &render(r, Format::Csv)?)?;
+    put("results.json", &render(r, Format::Json)?)?;
+    put("day.csv", &day_table(r).render_csv())?;
+
+    // Fig. 4 for the scenario's gloves
+    let freqs = default_sweep();
+    let sites = [
+        havsim_model::Site::Fingers,
+        havsim_model::Site::Palm,
+        havsim_model::Site::Forearm,
+    ];
+    let pts = transmissibility(models, &sites, &freqs);
+    let panels: Vec<Panel> = sites
+        .iter()
+        .map(|s| Panel {
+            title: s.to_string(),
+            series: models
+                .iter()
+                .map(|m| Series {
+                    name: m.name.clone(),
+                    points: pts
+                        .iter()
+                        .filter(|p| p.glove == m.name && p.site == s.as_str())
+                        .map(|p| (p.freq_hz, p.magnitude))
+                        .collect(),
+                })
+                .collect(),
+        })
+        .collect();
+    put(
+        "transmissibility.svg",
+        &log_log_panels(
+            "Transmissibility |a_site / a_handle| (model estimate)",
+            "frequency (Hz)",
+            "transmissibility",
+            &panels,
+        )?,
+    )?;
+
+    let mut md = render(r, Format::Markdown)?;
+    md.push_str("\n## Plots\n\n![transmissibility](transmissibility.svg)\n\n");
+    for tool in &r.tools {
+        let s = slug(&tool.tool);
+        let site_names: Vec<String> = {
+            let mut v: Vec<String> = Vec::new();
+            for row in &tool.results {
+                if !v.contains(&row.site) {
+                    v.push(row.site.clone());
+                }
+            }
+            v
+        };
+        let spectra: Vec<Panel> = site_names
+            .iter()
+            .map(|site| Panel {
+                title: site.clone(),
+                series: tool
+                    .results
+                    .iter()
+                    .filter(|row| &row.site == site)
+                    .map(|row| Series {
+                        name: row.glove.clone(),
+                        points: row
+                            .detail
+                            .bands
+                            .iter()
+                            .map(|b| (b.nominal_hz, b.rms))
+                            .collect(),
+                    })
+                    .collect(),
+            })
+            .collect();
+        put(
+            &format!("spectra-{s}.svg"),
+            &log_log_panels(
+                &format!("{}: one-third-octave spectra", tool.tool),
+                "band (Hz)",
+                "r.m.s. (m/s^2)",
+                &spectra,
+            )?,
+        )?;
+        let series: Vec<(String, Vec<f64>)> = r
+            .gloves
+            .iter()
+            .map(|g| {
+                (
+                    g.clone(),
+                    site_names
+                        .iter()
+                        .map(|site| {
+                            tool.results
+                                .iter()
+                                .find(|x| &x.glove == g && &x.site == site)
+                                .map_or(f64::NAN, |x| x.a_w_rms)
+                        })
+                        .collect(),
+                )
+            })
+            .collect();
+        put(
+            &format!("bars-{s}.svg"),
+            &grouped_bars(
+                &format!(
+                    "{}: W_h-weighted r.m.s. per site (model estimate)",
+                    tool.tool
+                ),
+                "a_w (m/s^2)",
+                &site_names,
+                &series,
+            )?,
+        )?;
+        md.push_str(&format!(
+            "### {}\n\n![a_w per site](bars-{s}.svg)\n\n![spectra](spectra-{s}.svg)\n\n",
+            tool.tool
+        ));
+    }
+    put("report.md", &md)?;
+    Ok(written)
+}
+
+pub fn run(a: Args) -> Result<ExitCode> {
+    let scenario = Scenario::from_path(&a.scenario)?;
+    let models = havsim::models::load_models(None, &scenario.gloves)?;
+    let total = scenario.tools.len() * models.len();
+    let bar = if std::io::stderr().is_terminal() {
+        let b = indicatif::ProgressBar::new(total as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:30} {pos}/{len} tool x glove runs, {elapsed}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        Some(b)
+    } else {
+        None
+    };
+    let progress = |done: usize, _total: usize| {
+        if let Some(b) = &bar {
+            b.set_position(done as u64);
+        }
+    };
+    let r = run_batch(&scenario, &models, a.jobs, &progress)?;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    for tool in &r.tools {
+        for w in &tool.signal.warnings {
+            eprintln!("havsim: warning: {}: {w}", tool.tool);
+        }
+    }
+    for f in &r.failures {
+        eprintln!(
+            "havsim: error: tool '{}'{}: {}",
+            f.tool,
+            f.glove
+                .as_ref()
+                .map(|g| format!(" with glove {g}"))
+                .unwrap_or_default(),
+            f.error
+        );
+    }
+    if let Some(dir) = a.out.clone().or(scenario.out.clone()) {
+        let files = write_outputs(&dir, &r, &models)?;
+        eprintln!("havsim: wrote {} files to {}", files.len(), dir.display());
+    }
+    output::print(&render(&r, a.format)?)?;
+    Ok(if r.failures.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}

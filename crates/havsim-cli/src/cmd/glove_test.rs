@@ -1,0 +1,90 @@
+//! `havsim glove-test`.
+
+use std::process::ExitCode;
+
+use anyhow::Result;
+use havsim::glove_test::{GLOVE_TEST_NOTE, glove_test, glove_test_simulated};
+
+use super::{ModelArgs, parse_integrator};
+use crate::output::{self, Format, Table};
+
+/// Virtual ISO 10819-style glove test on the model: TR_M and TR_H at the glove's inner palm
+/// surface and, beyond the standard, at the fingers. A model estimate, not a certification.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(flatten)]
+    models: ModelArgs,
+    /// Also (instead) estimate by simulating this many seconds of each random spectrum.
+    #[arg(long, value_name = "S")]
+    simulate: Option<f64>,
+    /// Sample rate of the simulation, Hz.
+    #[arg(long = "fs", default_value_t = 20_000.0, value_name = "HZ")]
+    sample_rate_hz: f64,
+    /// Seed of the simulated spectra.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// exact or dopri5, for --simulate.
+    #[arg(long, default_value = "exact", value_parser = parse_integrator)]
+    integrator: havsim_sim::Integrator,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    format: Format,
+}
+
+pub fn run(a: Args) -> Result<ExitCode> {
+    let mut args = a.models.clone();
+    if args.gloves.is_empty() {
+        args.gloves = vec!["air-bladder".into(), "gel-filled".into()];
+    }
+    let models = args.load()?;
+    let mut results = glove_test(&models)?;
+    if let Some(d) = a.simulate {
+        if !(d.is_finite() && d > 0.0) {
+            anyhow::bail!("--simulate must be a duration > 0 s, not {d}");
+        }
+        results.extend(glove_test_simulated(
+            &models,
+            d,
+            a.sample_rate_hz,
+            a.seed,
+            a.integrator,
+        )?);
+    }
+    if a.format == Format::Json {
+        output::print(&output::json(
+            &serde_json::json!({ "note": GLOVE_TEST_NOTE, "results": results }),
+        )?)?;
+        return Ok(ExitCode::SUCCESS);
+    }
+    let mut t = Table::new(&[
+        ("glove", ""),
+        ("site", ""),
+        ("tr_m", "1"),
+        ("tr_h", "1"),
+        ("passes", ""),
+        ("method", ""),
+    ]);
+    for r in &results {
+        let pass = if r.site == "palm" {
+            if r.passes { "yes" } else { "no" }
+        } else if r.passes {
+            "(yes)"
+        } else {
+            "(no)"
+        };
+        t.push(vec![
+            r.glove.clone(),
+            r.site.clone(),
+            format!("{:.3}", r.tr_m),
+            format!("{:.3}", r.tr_h),
+            pass.into(),
+            r.method.clone(),
+        ]);
+    }
+    let mut out = t.render(a.format);
+    if a.format != Format::Csv {
+        out.push_str(&format!("\n{GLOVE_TEST_NOTE}\nThe finger rows go beyond the standard, which judges the palm only.\n"));
+    }
+    output::print(&out)?;
+    Ok(ExitCode::SUCCESS)
+}

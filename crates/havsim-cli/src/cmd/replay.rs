@@ -1,0 +1,161 @@
+//! `havsim replay`.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context, Result};
+use havsim::replay::{ReplayOptions, ReplayResult, replay};
+use havsim_model::Site;
+
+use super::{ModelArgs, SignalArgs, parse_integrator, report_warnings};
+use crate::cmd::transmissibility::parse_sites;
+use crate::output::{self, Format, Table, sig};
+use crate::plot::{Panel, Series, log_log_panels};
+
+/// Replay a recorded or synthetic signal through the hand-arm model, bare and gloved, and report
+/// ISO 5349 W_h-weighted vibration at the handle, fingers, palm and forearm.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// The signal: a WAV or CSV file of handle acceleration.
+    signal: PathBuf,
+    #[command(flatten)]
+    models: ModelArgs,
+    #[command(flatten)]
+    read: SignalArgs,
+    /// Sites to evaluate (repeatable). Default: fingers, palm, forearm.
+    #[arg(long = "site", value_name = "SITE")]
+    sites: Vec<String>,
+    /// Daily exposure with this tool, hours: adds the A(8) at every site.
+    #[arg(long, value_name = "H")]
+    daily_hours: Option<f64>,
+    /// Seconds dropped at the start (start-up transient).
+    #[arg(long, default_value_t = 0.0, value_name = "S")]
+    settle: f64,
+    /// exact (default) or dopri5 (the ode_solvers reference; slow).
+    #[arg(long, default_value = "exact", value_parser = parse_integrator)]
+    integrator: havsim_sim::Integrator,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    format: Format,
+    /// Also plot the one-third-octave spectra at each site, one line per glove, to this SVG.
+    #[arg(long, value_name = "FILE.svg")]
+    plot: Option<PathBuf>,
+}
+
+pub fn run(a: Args) -> Result<ExitCode> {
+    if let Some(h) = a.daily_hours
+        && !(h.is_finite() && h > 0.0 && h <= 24.0)
+    {
+        anyhow::bail!("--daily-hours must be more than 0 and at most 24 h, not {h}");
+    }
+    let models = a.models.load()?;
+    let sites = parse_sites(&a.sites, &[Site::Fingers, Site::Palm, Site::Forearm])?;
+    let mut src = havsim_signal::open(&a.signal, &a.read.read_options()?)?;
+    let opts = ReplayOptions {
+        sites,
+        settle_s: a.settle,
+        integrator: a.integrator,
+        bands: a.plot.is_some(),
+        daily_hours: a.daily_hours,
+        parallel: true,
+    };
+    let r = replay(&mut src, &models, &opts)
+        .with_context(|| format!("replaying {}", a.signal.display()))?;
+    report_warnings(&r.signal.notes, &r.signal.warnings);
+    if let Some(path) = &a.plot {
+        let svg = spectra_plot(
+            &r,
+            &format!("One-third-octave spectra: {}", a.signal.display()),
+        )?;
+        output::write_atomic(path, svg.as_bytes())?;
+        eprintln!("havsim: wrote {}", path.display());
+    }
+    output::print(&render(&r, a.format)?)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The one-third-octave spectra at each site, one line per glove.
+pub fn spectra_plot(r: &ReplayResult, title: &str) -> Result<String> {
+    let mut sites: Vec<String> = Vec::new();
+    for row in &r.results {
+        if !sites.contains(&row.site) {
+            sites.push(row.site.clone());
+        }
+    }
+    let panels: Vec<Panel> = sites
+        .iter()
+        .map(|s| Panel {
+            title: s.clone(),
+            series: r
+                .results
+                .iter()
+                .filter(|row| &row.site == s && !row.bands.is_empty())
+                .map(|row| Series {
+                    name: row.glove.clone(),
+                    points: row.bands.iter().map(|b| (b.nominal_hz, b.rms)).collect(),
+                })
+                .collect(),
+        })
+        .collect();
+    log_log_panels(
+        title,
+        "one-third-octave band (Hz)",
+        "r.m.s. (m/s^2)",
+        &panels,
+    )
+}
+
+/// Table, CSV, Markdown or JSON of a replay.
+pub fn render(r: &ReplayResult, format: Format) -> Result<String> {
+    if format == Format::Json {
+        return output::json(r);
+    }
+    let mut t = Table::new(&[
+        ("glove", ""),
+        ("site", ""),
+        ("a_w_rms", "m/s2"),
+        ("a_bl_rms", "m/s2"),
+        ("mtvv", "m/s2"),
+        ("crest_factor", "1"),
+        ("transmissibility", "1"),
+        ("change_vs_bare", "%"),
+        ("a8", "m/s2"),
+    ]);
+    for row in &r.results {
+        t.push(vec![
+            row.glove.clone(),
+            row.site.clone(),
+            sig(row.a_w_rms, 4),
+            sig(row.a_bl_rms, 4),
+            sig(row.mtvv, 4),
+            format!("{:.2}", row.crest_factor),
+            format!("{:.3}", row.transmissibility),
+            row.change_vs_bare_pct
+                .map_or_else(|| "-".into(), |c| format!("{c:+.1}")),
+            row.a8.map_or_else(|| "-".into(), |a| sig(a, 3)),
+        ]);
+    }
+    if format == Format::Csv {
+        return Ok(t.render_csv());
+    }
+    let s = &r.signal;
+    let mut out = format!(
+        "signal {}: {} s at {} Hz, drive axis {}\nhandle a_hv = {} m/s2 ({})\n",
+        s.source,
+        sig(s.duration_s, 4),
+        s.sample_rate_hz,
+        s.drive_channel,
+        sig(s.a_hv, 4),
+        s.a_hv_method
+    );
+    if let Some(h) = r.daily_hours {
+        out.push_str(&format!(
+            "daily exposure {h} h: A(8) = {} m/s2 at the handle (compliance value)\n",
+            sig(havsim_iso::exposure::partial_exposure(s.a_hv, h), 3)
+        ));
+    }
+    out.push('\n');
+    out.push_str(&t.render(format));
+    out.push_str(&format!("\n{}\n", r.note));
+    Ok(out)
+}

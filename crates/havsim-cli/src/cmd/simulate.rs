@@ -1,0 +1,73 @@
+//! `havsim simulate`.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Result;
+use havsim::JobError;
+use havsim::simulate::{channel_names, simulate};
+use havsim_model::Site;
+use havsim_signal::write::{CsvWriter, Format as OutFormat, WavWriter};
+
+use super::{ModelArgs, SignalArgs, parse_integrator, report_warnings};
+use crate::cmd::transmissibility::parse_sites;
+
+/// Write the simulated site acceleration time series (m/s²): float WAV, one channel per series,
+/// or CSV with a time column. The first series is the handle.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// The signal: a WAV or CSV file of handle acceleration.
+    signal: PathBuf,
+    #[command(flatten)]
+    models: ModelArgs,
+    #[command(flatten)]
+    read: SignalArgs,
+    /// Sites to write (repeatable). Default: fingers, palm, forearm.
+    #[arg(long = "site", value_name = "SITE")]
+    sites: Vec<String>,
+    /// exact (default) or dopri5.
+    #[arg(long, default_value = "exact", value_parser = parse_integrator)]
+    integrator: havsim_sim::Integrator,
+    /// Output file, .wav (32-bit float) or .csv.
+    #[arg(short, long, value_name = "OUT.wav|OUT.csv")]
+    output: PathBuf,
+}
+
+pub fn run(a: Args) -> Result<ExitCode> {
+    let mut gloves = a.models.clone();
+    if gloves.gloves.is_empty() {
+        gloves.gloves.push("bare".into());
+    }
+    let models = gloves.load()?;
+    let sites = parse_sites(&a.sites, &[Site::Fingers, Site::Palm, Site::Forearm])?;
+    let mut src = havsim_signal::open(&a.signal, &a.read.read_options()?)?;
+    let fs = src.info().sample_rate_hz;
+    let names = channel_names(&models, &sites);
+    let name_refs: Vec<&str> = names.iter().map(String::as_str).collect();
+    let (warnings, notes) = match OutFormat::from_path(&a.output) {
+        OutFormat::Wav => {
+            let mut w = WavWriter::create(&a.output, fs, names.len())?;
+            let (warn, _) = simulate(&mut src, &models, &sites, a.integrator, |f| {
+                w.write_frames(f).map_err(JobError::from)
+            })?;
+            w.finish()?;
+            (warn, src.info().notes.clone())
+        }
+        OutFormat::Csv => {
+            let mut w = CsvWriter::create(&a.output, fs, &name_refs)?;
+            let (warn, _) = simulate(&mut src, &models, &sites, a.integrator, |f| {
+                w.write_frames(f).map_err(JobError::from)
+            })?;
+            w.finish()?;
+            (warn, src.info().notes.clone())
+        }
+    };
+    report_warnings(&notes, &warnings);
+    eprintln!(
+        "havsim: wrote {} ({} channels: {})",
+        a.output.display(),
+        names.len(),
+        names.join(", ")
+    );
+    Ok(ExitCode::SUCCESS)
+}

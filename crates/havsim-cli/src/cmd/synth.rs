@@ -1,0 +1,77 @@
+//! `havsim synth`.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Result;
+use havsim_signal::synth::{Profile, ProfileParams, Synth};
+use havsim_signal::write::{Format as OutFormat, write_source};
+
+/// Generate a synthetic tool signal (32-bit float WAV in m/s², or CSV). The same seed gives
+/// byte-identical output.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// drill, hammer-drill, grinder, sander, chainsaw, iso10819-m or iso10819-h.
+    profile: String,
+    /// Duration, s.
+    #[arg(long, value_name = "S")]
+    duration: Option<f64>,
+    /// Sample rate, Hz.
+    #[arg(long = "fs", value_name = "HZ")]
+    sample_rate_hz: Option<f64>,
+    /// Seed of the random parts.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Scale the output so its W_h-weighted r.m.s. is A m/s².
+    #[arg(long, value_name = "A")]
+    ahv: Option<f64>,
+    /// Rotation speed, rev/min (grinder: 9000 rpm → a 150 Hz line).
+    #[arg(long, value_name = "R")]
+    rpm: Option<f64>,
+    /// Other profile parameters, KEY=VALUE (repeatable): blows_per_min, harmonics,
+    /// resonance_hz, damping_ratio, broadband, f_lo_hz, f_hi_hz, rms, settle_s.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Output file, .wav or .csv.
+    #[arg(short, long, value_name = "FILE.wav|FILE.csv")]
+    output: PathBuf,
+}
+
+pub fn run(a: Args) -> Result<ExitCode> {
+    let profile: Profile = a.profile.parse()?;
+    let mut p = ProfileParams::new(profile);
+    if let Some(d) = a.duration {
+        p.duration_s = d;
+    }
+    if let Some(fs) = a.sample_rate_hz {
+        p.sample_rate_hz = fs;
+    }
+    if let Some(s) = a.seed {
+        p.seed = s;
+    }
+    if a.ahv.is_some() {
+        p.ahv = a.ahv;
+    }
+    if let Some(r) = a.rpm {
+        p.rpm = r;
+    }
+    for kv in &a.set {
+        let (k, v) = kv.split_once('=').ok_or_else(|| {
+            anyhow::anyhow!("--set '{kv}': write KEY=VALUE, e.g. --set harmonics=4")
+        })?;
+        p.set(k, v)?;
+    }
+    let mut synth = Synth::new(profile, p)?;
+    let report = write_source(&mut synth, &a.output, OutFormat::from_path(&a.output))?;
+    for w in &report.warnings {
+        eprintln!("havsim: warning: {w}");
+    }
+    eprintln!(
+        "havsim: wrote {} ({} s at {} Hz, {})",
+        a.output.display(),
+        report.duration_s,
+        synth.params().sample_rate_hz,
+        profile.name()
+    );
+    Ok(ExitCode::SUCCESS)
+}

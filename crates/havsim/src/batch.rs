@@ -1,0 +1,305 @@
+//! Batch glove evaluation: every tool × glove of a scenario in parallel (rayon), then per tool,
+//! glove and site the weighted vibration, its change against bare and its A(8); per glove the
+//! day's A(8) at each site; per tool the gloves ranked.
+
+use havsim_model::Model;
+use havsim_signal::SignalSource;
+use havsim_signal::synth::Synth;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::JobError;
+use crate::replay::{ReplayOptions, ReplayResult, SignalSummary, SiteResult, replay};
+use crate::scenario::{Scenario, Tool, ToolSource};
+
+/// One tool's results.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ToolResult {
+    /// Tool name.
+    pub tool: String,
+    /// Daily duration, h.
+    pub duration_h: f64,
+    /// The signal as evaluated at the handle.
+    pub signal: SignalSummary,
+    /// Handle A(8) from this tool alone (compliance value), m/s².
+    pub handle_a8: f64,
+    /// Per glove and site (handle rows included), a8 for this tool's duration.
+    pub results: Vec<BatchRow>,
+    /// Per site, the gloves from lowest to highest a_w.
+    pub ranking: Vec<Ranking>,
+}
+
+/// A result row, as the CSV has it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BatchRow {
+    /// Tool name.
+    pub tool: String,
+    /// Glove.
+    pub glove: String,
+    /// Site (`handle` or a body site).
+    pub site: String,
+    /// W_h-weighted r.m.s., m/s².
+    pub a_w_rms: f64,
+    /// Change against bare, % (negative: the glove helps).
+    pub change_vs_bare_pct: Option<f64>,
+    /// A(8) for the tool's daily duration, m/s² (handle: from a_hv; sites: model estimate).
+    pub a8: f64,
+    /// The full metrics.
+    #[serde(skip)]
+    pub detail: SiteResult,
+}
+
+/// Gloves ranked at one site of one tool.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Ranking {
+    /// Site.
+    pub site: String,
+    /// Glove names, best (lowest a_w) first.
+    pub gloves: Vec<String>,
+    /// Their a_w, m/s².
+    pub a_w_rms: Vec<f64>,
+}
+
+/// The day's A(8) at one site for one glove over all tools that succeeded.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DayRow {
+    /// Glove.
+    pub glove: String,
+    /// Site.
+    pub site: String,
+    /// √(Σ A_i(8)²), m/s² (handle: compliance; sites: model estimate).
+    pub a8: f64,
+    /// Change against bare, %.
+    pub change_vs_bare_pct: Option<f64>,
+}
+
+/// A tool that could not be evaluated.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ToolFailure {
+    /// Tool name.
+    pub tool: String,
+    /// Glove, when the failure was one glove's.
+    pub glove: Option<String>,
+    /// What went wrong.
+    pub error: String,
+}
+
+/// Everything a batch reports.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BatchResult {
+    /// Scenario name.
+    pub scenario: String,
+    /// The gloves compared.
+    pub gloves: Vec<String>,
+    /// Per tool.
+    pub tools: Vec<ToolResult>,
+    /// Per glove and site, the whole day.
+    pub day: Vec<DayRow>,
+    /// Tools (or tool × glove) that failed; the others are complete.
+    pub failures: Vec<ToolFailure>,
+    /// What the numbers are.
+    pub note: String,
+}
+
+fn open_source(tool: &Tool) -> Result<Box<dyn SignalSource>, JobError> {
+    Ok(match &tool.source {
+        ToolSource::File { path, read } => havsim_signal::open(path, read)?,
+        ToolSource::Synth { profile, params } => Box::new(Synth::new(*profile, params.clone())?),
+    })
+}
+
+/// Runs `scenario` with `models` on `jobs` worker threads (`None`: one per core); `progress` is
+/// called once per finished tool × glove with (done, total).
+pub fn run_batch(
+    scenario: &Scenario,
+    models: &[Model],
+    jobs: Option<usize>,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<BatchResult, JobError> {
+    if jobs == Some(0) {
+        return Err(JobError::Invalid("--jobs must be at least 1".into()));
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.unwrap_or(0))
+        .build()
+        .map_err(|e| JobError::Invalid(format!("cannot start the worker threads: {e}")))?;
+    Ok(pool.install(|| run_on_current_pool(scenario, models, progress)))
+}
+
+fn run_on_current_pool(
+    scenario: &Scenario,
+    models: &[Model],
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> BatchResult {
+    let tasks: Vec<(usize, usize)> = (0..scenario.tools.len())
+        .flat_map(|t| (0..models.len()).map(move |m| (t, m)))
+        .collect();
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let total = tasks.len();
+    let outcomes: Vec<Result<ReplayResult, JobError>> = tasks
+        .par_iter()
+        .map(|&(t, m)| {
+            let tool = &scenario.tools[t];
+            let opts = ReplayOptions {
+                sites: scenario.sites.clone(),
+                settle_s: scenario.settle_s,
+                integrator: scenario.integrator,
+                bands: true,
+                daily_hours: Some(tool.duration_h),
+                parallel: false,
+            };
+            let r = open_source(tool)
+                .and_then(|mut src| replay(&mut src, std::slice::from_ref(&models[m]), &opts));
+            progress(
+                done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1,
+                total,
+            );
+            r
+        })
+        .collect();
+    assemble(scenario, models, &tasks, outcomes)
+}
+
+fn assemble(
+    scenario: &Scenario,
+    models: &[Model],
+    tasks: &[(usize, usize)],
+    outcomes: Vec<Result<ReplayResult, JobError>>,
+) -> BatchResult {
+    let mut failures = Vec::new();
+    let mut tools = Vec::new();
+    for (ti, tool) in scenario.tools.iter().enumerate() {
+        let mut replays: Vec<(usize, ReplayResult)> = Vec::new();
+        let mut errors: Vec<(usize, String)> = Vec::new();
+        for ((t, m), out) in tasks.iter().zip(&outcomes) {
+            if *t != ti {
+                continue;
+            }
+            match out {
+                Ok(r) => replays.push((*m, r.clone())),
+                Err(e) => errors.push((*m, e.to_string())),
+            }
+        }
+        if replays.is_empty() {
+            // the same error for every glove: report it once
+            let first = errors.first().map(|e| e.1.clone()).unwrap_or_default();
+            failures.push(ToolFailure {
+                tool: tool.name.clone(),
+                glove: None,
+                error: first,
+            });
+            continue;
+        }
+        for (m, e) in errors {
+            failures.push(ToolFailure {
+                tool: tool.name.clone(),
+                glove: Some(models[m].name.clone()),
+                error: e,
+            });
+        }
+        replays.sort_by_key(|(m, _)| *m);
+        let signal = replays[0].1.signal.clone();
+        let bare: Vec<SiteResult> = replays
+            .iter()
+            .flat_map(|(_, r)| r.results.iter())
+            .filter(|r| r.glove == "bare")
+            .cloned()
+            .collect();
+        let mut rows = Vec::new();
+        for (_, r) in &replays {
+            for row in &r.results {
+                let change = if row.glove == "bare" || row.site == "handle" {
+                    None
+                } else {
+                    bare.iter()
+                        .find(|b| b.site == row.site)
+                        .map(|b| 100.0 * (row.a_w_rms / b.a_w_rms - 1.0))
+                };
+                let mut detail = row.clone();
+                detail.change_vs_bare_pct = change;
+                rows.push(BatchRow {
+                    tool: tool.name.clone(),
+                    glove: row.glove.clone(),
+                    site: row.site.clone(),
+                    a_w_rms: row.a_w_rms,
+                    change_vs_bare_pct: change,
+                    a8: row.a8.unwrap_or(f64::NAN),
+                    detail,
+                });
+            }
+        }
+        let ranking = scenario
+            .sites
+            .iter()
+            .map(|s| {
+                let mut v: Vec<(&str, f64)> = rows
+                    .iter()
+                    .filter(|r| r.site == s.as_str())
+                    .map(|r| (r.glove.as_str(), r.a_w_rms))
+                    .collect();
+                v.sort_by(|a, b| a.1.total_cmp(&b.1));
+                Ranking {
+                    site: s.to_string(),
+                    gloves: v.iter().map(|x| x.0.to_string()).collect(),
+                    a_w_rms: v.iter().map(|x| x.1).collect(),
+                }
+            })
+            .filter(|r| !r.gloves.is_empty())
+            .collect();
+        tools.push(ToolResult {
+            tool: tool.name.clone(),
+            duration_h: tool.duration_h,
+            handle_a8: havsim_iso::exposure::partial_exposure(signal.a_hv, tool.duration_h),
+            signal,
+            results: rows,
+            ranking,
+        });
+    }
+    let mut day = Vec::new();
+    let site_names: Vec<String> = std::iter::once("handle".to_string())
+        .chain(scenario.sites.iter().map(|s| s.to_string()))
+        .collect();
+    for m in models {
+        for site in &site_names {
+            let parts: Vec<f64> = tools
+                .iter()
+                .filter_map(|t| {
+                    t.results
+                        .iter()
+                        .find(|r| r.glove == m.name && &r.site == site)
+                        .map(|r| r.a8)
+                })
+                .collect();
+            if parts.is_empty() {
+                continue;
+            }
+            day.push(DayRow {
+                glove: m.name.clone(),
+                site: site.clone(),
+                a8: parts.iter().map(|a| a * a).sum::<f64>().sqrt(),
+                change_vs_bare_pct: None,
+            });
+        }
+    }
+    let bare_day: Vec<(String, f64)> = day
+        .iter()
+        .filter(|d| d.glove == "bare")
+        .map(|d| (d.site.clone(), d.a8))
+        .collect();
+    for d in &mut day {
+        if d.glove != "bare" && d.site != "handle" {
+            d.change_vs_bare_pct = bare_day
+                .iter()
+                .find(|(s, _)| *s == d.site)
+                .map(|(_, b)| 100.0 * (d.a8 / b - 1.0));
+        }
+    }
+    BatchResult {
+        scenario: scenario.name.clone(),
+        gloves: models.iter().map(|m| m.name.clone()).collect(),
+        tools,
+        day,
+        failures,
+        note: crate::replay::MODEL_ESTIMATE_NOTE.to_string(),
+    }
+}

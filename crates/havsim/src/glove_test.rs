@@ -1,0 +1,145 @@
+//! A virtual ISO 10819-style glove test on the model.
+//!
+//! The handle is excited with the M (31.5–200 Hz) and H (200–1000 Hz) random spectra of
+//! `iso.md`; TR_s = a_w,site / a_w,handle with both W_h-weighted, at the glove's inner palm
+//! surface (`glove-palm`, z_tp: where the standard's palm adapter sits) and, beyond the standard,
+//! at its inner finger surface (`glove-fingers`, z_tf). Exactly, from the frequency response:
+//!
+//! TR_s² = ∫|T_site(f)|²·|W_h(f)|²·S(f) df / ∫|W_h(f)|²·S(f) df,
+//!
+//! or by a long random simulation with the spectrum, which must converge to it. A model estimate,
+//! not a certification.
+
+use havsim_iso::iso10819::{self, TestSpectrum};
+use havsim_model::{Model, Site};
+use havsim_signal::synth::{Profile, ProfileParams, Synth};
+use havsim_sim::Integrator;
+use serde::Serialize;
+
+use crate::JobError;
+use crate::replay::{ReplayOptions, replay};
+
+/// What every glove-test output says.
+pub const GLOVE_TEST_NOTE: &str = "Virtual ISO 10819-style test on the biodynamic model: a model estimate, not a certification. ISO 10819:2013 limits: TR_M <= 0.90, TR_H <= 0.60 (palm).";
+
+/// One glove at one site.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GloveTestResult {
+    /// Glove name.
+    pub glove: String,
+    /// `palm` (the glove's inner palm surface, z_tp) or `fingers` (inner finger surface, z_tf).
+    pub site: String,
+    /// Transmissibility over the M spectrum, dimensionless.
+    pub tr_m: f64,
+    /// Transmissibility over the H spectrum, dimensionless.
+    pub tr_h: f64,
+    /// TR_M ≤ 0.90 and TR_H ≤ 0.60 (the standard judges the palm; the finger row is informative).
+    pub passes: bool,
+    /// `frequency response` (exact) or `simulation, N s at F Hz`.
+    pub method: String,
+}
+
+const SITES: [(Site, &str); 2] = [(Site::GlovePalm, "palm"), (Site::GloveFingers, "fingers")];
+
+fn gloved(models: &[Model]) -> Result<Vec<&Model>, JobError> {
+    let g: Vec<&Model> = models
+        .iter()
+        .filter(|m| m.coordinate_of(Site::GlovePalm).is_some())
+        .collect();
+    if g.is_empty() {
+        return Err(JobError::Invalid("the glove test needs a glove: give --glove air-bladder, --glove gel-filled or a glove file (bare has no glove surface)".into()));
+    }
+    Ok(g)
+}
+
+/// Exact TR_M and TR_H from the frequency response, for every gloved model (bare is skipped).
+pub fn glove_test(models: &[Model]) -> Result<Vec<GloveTestResult>, JobError> {
+    let grid = iso10819::frequency_grid();
+    let mut out = Vec::new();
+    for m in gloved(models)? {
+        let responses: Vec<_> = grid.iter().map(|&f| m.frequency_response(f)).collect();
+        for (site, label) in SITES {
+            let i = m
+                .coordinate_of(site)
+                .ok_or_else(|| JobError::Invalid(format!("{}: no site {site}", m.name)))?;
+            let mag: Vec<f64> = responses
+                .iter()
+                .map(|q| q.as_ref().map_or(f64::NAN, |q| q[i].norm()))
+                .collect();
+            let tr = |s: TestSpectrum| {
+                let mut k = 0;
+                iso10819::transmissibility(s, |_| {
+                    k += 1;
+                    mag[k - 1]
+                })
+            };
+            let (tr_m, tr_h) = (tr(TestSpectrum::M), tr(TestSpectrum::H));
+            out.push(GloveTestResult {
+                glove: m.name.clone(),
+                site: label.into(),
+                tr_m,
+                tr_h,
+                passes: iso10819::is_anti_vibration_glove(tr_m, tr_h),
+                method: "frequency response".into(),
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// TR_M and TR_H by simulating `duration_s` of each random spectrum at `sample_rate_hz`
+/// (after `settle_s`), through the time-domain engine and W_h meters.
+pub fn glove_test_simulated(
+    models: &[Model],
+    duration_s: f64,
+    sample_rate_hz: f64,
+    seed: u64,
+    integrator: Integrator,
+) -> Result<Vec<GloveTestResult>, JobError> {
+    let gloved: Vec<Model> = gloved(models)?.into_iter().cloned().collect();
+    let settle_s = 1.0;
+    let mut tr = Vec::new();
+    for (profile, spectrum) in [
+        (Profile::Iso10819M, TestSpectrum::M),
+        (Profile::Iso10819H, TestSpectrum::H),
+    ] {
+        let mut p = ProfileParams::new(profile);
+        p.duration_s = duration_s + settle_s;
+        p.sample_rate_hz = sample_rate_hz;
+        p.seed = seed;
+        let mut src = Synth::new(profile, p)?;
+        let opts = ReplayOptions {
+            sites: vec![Site::GlovePalm, Site::GloveFingers],
+            settle_s,
+            integrator,
+            ..ReplayOptions::default()
+        };
+        let r = replay(&mut src, &gloved, &opts)?;
+        tr.push((spectrum, r.results));
+    }
+    let method = format!("simulation, {duration_s} s of each spectrum at {sample_rate_hz} Hz");
+    let mut out = Vec::new();
+    for m in &gloved {
+        for (site, label) in SITES {
+            let find = |s: TestSpectrum| {
+                tr.iter()
+                    .find(|(sp, _)| *sp == s)
+                    .and_then(|(_, rows)| {
+                        rows.iter()
+                            .find(|r| r.glove == m.name && r.site == site.as_str())
+                    })
+                    .map_or(f64::NAN, |r| r.transmissibility)
+            };
+            let (tr_m, tr_h) = (find(TestSpectrum::M), find(TestSpectrum::H));
+            out.push(GloveTestResult {
+                glove: m.name.clone(),
+                site: label.into(),
+                tr_m,
+                tr_h,
+                passes: iso10819::is_anti_vibration_glove(tr_m, tr_h),
+                method: method.clone(),
+            });
+        }
+    }
+    Ok(out)
+}

@@ -1,0 +1,494 @@
+//! Scenario files: a working day of tools and the gloves to compare (`scenarios/README.md`).
+//!
+//! ```toml
+//! [scenario]
+//! name = "workshop"
+//! gloves = ["bare", "air-bladder", "gel-filled"]   # names or glove files
+//!
+//! [options]
+//! sites = ["fingers", "palm", "forearm"]
+//! settle_s = 0.5
+//! integrator = "exact"
+//! out = "results/workshop"                        # relative to this file
+//!
+//! [[tools]]
+//! name = "angle grinder"
+//! duration = "2h"
+//! signal = "../signals/grinder.wav"               # or: synth = "grinder" with [tools.params]
+//! channel = "z"
+//! units = "m/s2"
+//! ```
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use havsim_iso::exposure::parse_duration_h;
+use havsim_model::Site;
+use havsim_signal::synth::{Profile, ProfileParams};
+use havsim_signal::{ReadOptions, Units};
+use havsim_sim::Integrator;
+use serde::Deserialize;
+use toml::Spanned;
+
+use crate::JobError;
+
+/// Where a tool's signal comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ToolSource {
+    /// A WAV or CSV file (path resolved against the scenario file) and how to read it.
+    File {
+        /// The file.
+        path: PathBuf,
+        /// Channel, units, scale, sample rate, axis factor.
+        read: ReadOptions,
+    },
+    /// A synthetic profile with its parameters.
+    Synth {
+        /// The profile.
+        profile: Profile,
+        /// Its parameters (defaults, then the file's).
+        params: ProfileParams,
+    },
+}
+
+/// One tool of the day.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tool {
+    /// Label.
+    pub name: String,
+    /// Daily duration, h.
+    pub duration_h: f64,
+    /// Its signal.
+    pub source: ToolSource,
+}
+
+/// A parsed, validated scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// The scenario file.
+    pub file: PathBuf,
+    /// Name.
+    pub name: String,
+    /// Glove specs, paths resolved against the scenario file.
+    pub gloves: Vec<String>,
+    /// Tools.
+    pub tools: Vec<Tool>,
+    /// Sites evaluated.
+    pub sites: Vec<Site>,
+    /// Start-up seconds dropped.
+    pub settle_s: f64,
+    /// Integrator.
+    pub integrator: Integrator,
+    /// Output folder, resolved against the scenario file, if the file names one.
+    pub out: Option<PathBuf>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawScenario {
+    scenario: RawHeader,
+    #[serde(default)]
+    options: RawOptions,
+    tools: Vec<Spanned<RawTool>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawHeader {
+    name: String,
+    #[serde(default)]
+    description: String,
+    #[serde(default)]
+    gloves: Option<Spanned<Vec<String>>>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawOptions {
+    sites: Option<Spanned<Vec<String>>>,
+    settle_s: Option<Spanned<f64>>,
+    integrator: Option<Spanned<String>>,
+    out: Option<String>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawTool {
+    name: String,
+    duration: Spanned<String>,
+    signal: Option<String>,
+    synth: Option<Spanned<String>>,
+    #[serde(default)]
+    params: BTreeMap<String, toml::Value>,
+    channel: Option<String>,
+    units: Option<Spanned<String>>,
+    scale: Option<f64>,
+    sample_rate_hz: Option<f64>,
+    axis_factor: Option<f64>,
+}
+
+fn line_of(text: &str, offset: usize) -> usize {
+    text[..offset.min(text.len())]
+        .bytes()
+        .filter(|&b| b == b'\n')
+        .count()
+        + 1
+}
+
+impl Scenario {
+    /// Reads and validates a scenario file.
+    pub fn from_path(path: &Path) -> Result<Scenario, JobError> {
+        let text = std::fs::read_to_string(path).map_err(|e| JobError::Scenario {
+            file: path.display().to_string(),
+            line: None,
+            message: format!("cannot read the scenario: {e}"),
+        })?;
+        Scenario::parse(&text, path)
+    }
+
+    /// Parses scenario text; `path` names it in errors and anchors its relative paths.
+    pub fn parse(text: &str, path: &Path) -> Result<Scenario, JobError> {
+        let file = path.display().to_string();
+        let err = |line: Option<usize>, message: String| JobError::Scenario {
+            file: file.clone(),
+            line,
+            message,
+        };
+        let raw: RawScenario = toml::from_str(text).map_err(|e| {
+            err(
+                e.span().map(|s| line_of(text, s.start)),
+                e.message().trim().to_string(),
+            )
+        })?;
+        let base = path.parent().unwrap_or(Path::new("")).to_path_buf();
+        let resolve = |p: &str| -> PathBuf {
+            let p = Path::new(p);
+            if p.is_absolute() {
+                p.to_path_buf()
+            } else {
+                base.join(p)
+            }
+        };
+
+        let gloves = match raw.scenario.gloves {
+            None => crate::models::DEFAULT_GLOVES
+                .iter()
+                .map(|s| s.to_string())
+                .collect(),
+            Some(g) => {
+                let line = line_of(text, g.span().start);
+                let g = g.into_inner();
+                if g.is_empty() {
+                    return Err(err(Some(line), "key 'gloves': the list is empty; name at least one glove (\"bare\" for none)".into()));
+                }
+                g.into_iter()
+                    .map(|s| {
+                        if s == "bare" || havsim_model::BUILTIN_GLOVES.contains(&s.as_str()) {
+                            s
+                        } else {
+                            resolve(&s).display().to_string()
+                        }
+                    })
+                    .collect()
+            }
+        };
+
+        let sites = match raw.options.sites {
+            None => vec![Site::Fingers, Site::Palm, Site::Forearm],
+            Some(s) => {
+                let line = line_of(text, s.span().start);
+                s.into_inner()
+                    .iter()
+                    .map(|x| {
+                        x.parse::<Site>()
+                            .map_err(|e| err(Some(line), format!("key 'options.sites': {e}")))
+                    })
+                    .collect::<Result<Vec<_>, _>>()?
+            }
+        };
+        let settle_s = match raw.options.settle_s {
+            None => 0.0,
+            Some(s) => {
+                let line = line_of(text, s.span().start);
+                let v = s.into_inner();
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(err(
+                        Some(line),
+                        format!("key 'options.settle_s': {v} s; give a time >= 0"),
+                    ));
+                }
+                v
+            }
+        };
+        let integrator = match raw.options.integrator {
+            None => Integrator::Exact,
+            Some(s) => {
+                let line = line_of(text, s.span().start);
+                s.into_inner()
+                    .parse::<Integrator>()
+                    .map_err(|e| err(Some(line), format!("key 'options.integrator': {e}")))?
+            }
+        };
+
+        if raw.tools.is_empty() {
+            return Err(err(
+                None,
+                "no [[tools]]: a scenario needs at least one tool".into(),
+            ));
+        }
+        let mut tools = Vec::with_capacity(raw.tools.len());
+        for t in raw.tools {
+            let line = line_of(text, t.span().start);
+            let t = t.into_inner();
+            let tool_err = |key: &str, why: String| {
+                err(Some(line), format!("tool '{}', key '{key}': {why}", t.name))
+            };
+            if tools.iter().any(|o: &Tool| o.name == t.name) {
+                return Err(tool_err(
+                    "name",
+                    "two tools have this name; name each tool once".into(),
+                ));
+            }
+            let dline = line_of(text, t.duration.span().start);
+            let duration_h = parse_duration_h(t.duration.get_ref()).map_err(|e| {
+                err(
+                    Some(dline),
+                    format!("tool '{}', key 'duration': {e}", t.name),
+                )
+            })?;
+            if duration_h > 24.0 {
+                return Err(err(
+                    Some(dline),
+                    format!(
+                        "tool '{}', key 'duration': {duration_h} h is longer than a day",
+                        t.name
+                    ),
+                ));
+            }
+            let source = match (&t.signal, &t.synth) {
+                (Some(_), Some(_)) => {
+                    return Err(tool_err(
+                        "synth",
+                        "give either 'signal' or 'synth', not both".into(),
+                    ));
+                }
+                (None, None) => {
+                    return Err(tool_err(
+                        "signal",
+                        "missing: give 'signal = \"FILE\"' or 'synth = \"PROFILE\"'".into(),
+                    ));
+                }
+                (Some(p), None) => {
+                    if !t.params.is_empty() {
+                        return Err(tool_err(
+                            "params",
+                            "only a 'synth' tool takes params".into(),
+                        ));
+                    }
+                    let units = match &t.units {
+                        None => Units::default(),
+                        Some(u) => u.get_ref().parse::<Units>().map_err(|e| {
+                            err(
+                                Some(line_of(text, u.span().start)),
+                                format!("tool '{}', key 'units': {e}", t.name),
+                            )
+                        })?,
+                    };
+                    let read = ReadOptions {
+                        channel: t.channel.clone(),
+                        units,
+                        scale: t.scale,
+                        sample_rate_hz: t.sample_rate_hz,
+                        axis_factor: t.axis_factor.unwrap_or(1.0),
+                    };
+                    ToolSource::File {
+                        path: resolve(p),
+                        read,
+                    }
+                }
+                (None, Some(name)) => {
+                    let sline = line_of(text, name.span().start);
+                    let profile: Profile = name.get_ref().parse().map_err(|e| {
+                        err(Some(sline), format!("tool '{}', key 'synth': {e}", t.name))
+                    })?;
+                    for (key, present) in [
+                        ("channel", t.channel.is_some()),
+                        ("units", t.units.is_some()),
+                        ("scale", t.scale.is_some()),
+                    ] {
+                        if present {
+                            return Err(err(
+                                Some(sline),
+                                format!(
+                                    "tool '{}': '{key}' applies to signal files, not to a synth profile",
+                                    t.name
+                                ),
+                            ));
+                        }
+                    }
+                    let mut params = ProfileParams::new(profile);
+                    if let Some(fs) = t.sample_rate_hz {
+                        params.sample_rate_hz = fs;
+                    }
+                    for (k, v) in &t.params {
+                        let value = match v {
+                            toml::Value::String(s) => s.clone(),
+                            toml::Value::Integer(i) => i.to_string(),
+                            toml::Value::Float(f) => f.to_string(),
+                            other => {
+                                return Err(tool_err(
+                                    &format!("params.{k}"),
+                                    format!("{other} is not a number"),
+                                ));
+                            }
+                        };
+                        params
+                            .set(k, &value)
+                            .map_err(|e| tool_err(&format!("params.{k}"), e.to_string()))?;
+                    }
+                    ToolSource::Synth { profile, params }
+                }
+            };
+            tools.push(Tool {
+                name: t.name,
+                duration_h,
+                source,
+            });
+        }
+        let _ = raw.scenario.description;
+        Ok(Scenario {
+            file: path.to_path_buf(),
+            name: raw.scenario.name,
+            gloves,
+            tools,
+            sites,
+            settle_s,
+            integrator,
+            out: raw.options.out.as_deref().map(resolve),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const WORKSHOP: &str = include_str!("../../../scenarios/workshop.toml");
+
+    fn parse(text: &str) -> Result<Scenario, JobError> {
+        Scenario::parse(text, Path::new("scen/day.toml"))
+    }
+
+    fn err_at(text: &str) -> (Option<usize>, String) {
+        match parse(text) {
+            Err(JobError::Scenario {
+                line,
+                message,
+                file,
+            }) => {
+                assert_eq!(file, "scen/day.toml");
+                (line, message)
+            }
+            other => panic!("expected a scenario error, got {other:?}"),
+        }
+    }
+
+    fn line_of_text(text: &str, needle: &str) -> usize {
+        text.lines().position(|l| l.contains(needle)).unwrap() + 1
+    }
+
+    #[test]
+    fn workshop_round_trip() {
+        let s = parse(WORKSHOP).unwrap();
+        assert_eq!(s.name, "workshop");
+        assert_eq!(s.gloves, ["bare", "air-bladder", "gel-filled"]);
+        assert_eq!(s.tools.len(), 3);
+        assert_eq!(s.tools[0].duration_h, 2.0);
+        assert_eq!(s.tools[2].duration_h, 1.5);
+        assert_eq!(s.settle_s, 0.5);
+        assert_eq!(s.out, Some(PathBuf::from("scen/../results/workshop")));
+        match &s.tools[0].source {
+            ToolSource::File { path, .. } => {
+                assert_eq!(path, &PathBuf::from("scen/../signals/grinder.wav"))
+            }
+            other => panic!("{other:?}"),
+        }
+        match &s.tools[2].source {
+            ToolSource::Synth { profile, params } => {
+                assert_eq!(*profile, Profile::Sander);
+                assert_eq!(
+                    (params.seed, params.ahv, params.sample_rate_hz),
+                    (3, Some(7.0), 10000.0)
+                );
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn bad_duration_names_line_and_key() {
+        let text = WORKSHOP.replace("duration = \"1h\"", "duration = \"an hour\"");
+        let (line, msg) = err_at(&text);
+        assert_eq!(line, Some(line_of_text(&text, "an hour")));
+        assert!(msg.contains("tool 'hammer drill', key 'duration'"), "{msg}");
+    }
+
+    #[test]
+    fn unknown_key_is_named() {
+        let text = WORKSHOP.replace(
+            "signal = \"../signals/grinder.wav\"",
+            "signal = \"../signals/grinder.wav\"\nchanel = \"z\"",
+        );
+        let (line, msg) = err_at(&text);
+        assert!(msg.contains("chanel"), "{msg}");
+        assert!(line.is_some());
+    }
+
+    #[test]
+    fn signal_and_synth_conflict_and_missing_source() {
+        let text = WORKSHOP.replace(
+            "signal = \"../signals/grinder.wav\"",
+            "signal = \"x.wav\"\nsynth = \"grinder\"",
+        );
+        assert!(err_at(&text).1.contains("either 'signal' or 'synth'"));
+        let text = WORKSHOP.replace("signal = \"../signals/grinder.wav\"\n", "");
+        assert!(err_at(&text).1.contains("missing"));
+    }
+
+    #[test]
+    fn bad_profile_site_param_and_integrator() {
+        let (line, msg) = err_at(&WORKSHOP.replace("synth = \"sander\"", "synth = \"jackhammer\""));
+        assert!(msg.contains("key 'synth'") && line.is_some(), "{msg}");
+        assert!(
+            err_at(&WORKSHOP.replace("\"forearm\"]", "\"elbow\"]"))
+                .1
+                .contains("options.sites")
+        );
+        assert!(
+            err_at(&WORKSHOP.replace("seed = 3", "sead = 3"))
+                .1
+                .contains("params.sead")
+        );
+        assert!(
+            err_at(&WORKSHOP.replace("integrator = \"exact\"", "integrator = \"euler\""))
+                .1
+                .contains("integrator")
+        );
+        assert!(
+            err_at(&WORKSHOP.replace("settle_s = 0.5", "settle_s = -1"))
+                .1
+                .contains("settle_s")
+        );
+        assert!(
+            err_at(&WORKSHOP.replace("duration = \"2h\"", "duration = \"25h\""))
+                .1
+                .contains("longer than a day")
+        );
+    }
+
+    #[test]
+    fn malformed_toml_has_a_line() {
+        let (line, _) = err_at("[scenario]\nname = \"x\n");
+        assert_eq!(line, Some(2));
+    }
+}
