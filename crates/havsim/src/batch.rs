@@ -303,3 +303,102 @@ fn assemble(
         note: crate::replay::MODEL_ESTIMATE_NOTE.to_string(),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::load_models;
+    use std::path::Path;
+
+    const SCENARIO: &str = r#"
+[scenario]
+name = "t"
+gloves = ["bare", "air-bladder"]
+[options]
+settle_s = 0.5
+[[tools]]
+name = "grinder"
+duration = "2h"
+synth = "grinder"
+[tools.params]
+duration_s = 3
+sample_rate_hz = 10000
+ahv = 4
+[[tools]]
+name = "missing"
+duration = "1h"
+signal = "does-not-exist.wav"
+[[tools]]
+name = "sander"
+duration = "30m"
+synth = "sander"
+[tools.params]
+duration_s = 3
+sample_rate_hz = 10000
+"#;
+
+    #[test]
+    fn batch_equals_replay_and_survives_a_bad_tool() {
+        let s = Scenario::parse(SCENARIO, Path::new("/tmp/x.toml")).unwrap();
+        let models = load_models(None, &s.gloves).unwrap();
+        let r = run_batch(&s, &models, Some(2), &|_, _| {}).unwrap();
+        assert_eq!(r.failures.len(), 1);
+        assert_eq!(r.failures[0].tool, "missing");
+        assert!(
+            r.failures[0].error.contains("does-not-exist.wav"),
+            "{}",
+            r.failures[0].error
+        );
+        assert_eq!(r.tools.len(), 2);
+        for (tool, t) in [(&s.tools[0], &r.tools[0]), (&s.tools[2], &r.tools[1])] {
+            let ToolSource::Synth { profile, params } = &tool.source else {
+                panic!()
+            };
+            let mut src = Synth::new(*profile, params.clone()).unwrap();
+            let opts = ReplayOptions {
+                settle_s: 0.5,
+                daily_hours: Some(tool.duration_h),
+                ..ReplayOptions::default()
+            };
+            let rep = replay(&mut src, &models, &opts).unwrap();
+            for row in &t.results {
+                let want = rep
+                    .results
+                    .iter()
+                    .find(|x| x.glove == row.glove && x.site == row.site)
+                    .unwrap();
+                assert_eq!(
+                    row.a_w_rms, want.a_w_rms,
+                    "{} {} {}",
+                    t.tool, row.glove, row.site
+                );
+                assert_eq!(Some(row.a8), want.a8);
+                assert_eq!(row.change_vs_bare_pct, want.change_vs_bare_pct);
+            }
+            // ranking is sorted
+            for rk in &t.ranking {
+                assert!(rk.a_w_rms.windows(2).all(|w| w[0] <= w[1]));
+            }
+        }
+        // the day's A(8) combines the tools that ran
+        let day = r
+            .day
+            .iter()
+            .find(|d| d.glove == "bare" && d.site == "fingers")
+            .unwrap();
+        let parts: Vec<f64> = r
+            .tools
+            .iter()
+            .map(|t| {
+                t.results
+                    .iter()
+                    .find(|x| x.glove == "bare" && x.site == "fingers")
+                    .unwrap()
+                    .a8
+            })
+            .collect();
+        assert!((day.a8 - parts.iter().map(|a| a * a).sum::<f64>().sqrt()).abs() < 1e-12);
+        let single = run_batch(&s, &models, Some(1), &|_, _| {}).unwrap();
+        assert_eq!(single, r, "thread count does not change results");
+    }
+}

@@ -143,3 +143,63 @@ pub fn glove_test_simulated(
     }
     Ok(out)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::load_models;
+
+    fn models() -> Vec<Model> {
+        load_models(
+            None,
+            &["bare".into(), "air-bladder".into(), "gel-filled".into()],
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn exact_values_match_the_independent_reference() {
+        // tests/reference/glove_test_reference.py: numpy model, scipy quad integrals.
+        let r = glove_test(&models()).unwrap();
+        assert_eq!(r.len(), 4, "bare is skipped");
+        let csv = include_str!("../../../tests/reference/glove_test.csv");
+        for line in csv.lines().skip(1) {
+            let f: Vec<&str> = line.split(',').collect();
+            let row = r
+                .iter()
+                .find(|x| x.glove == f[0] && x.site == f[1])
+                .unwrap();
+            let (m, h): (f64, f64) = (f[2].parse().unwrap(), f[3].parse().unwrap());
+            assert!((row.tr_m - m).abs() < 1e-4 * m, "{line}: {}", row.tr_m);
+            assert!((row.tr_h - h).abs() < 1e-4 * h, "{line}: {}", row.tr_h);
+            assert!(
+                !row.passes,
+                "neither paper glove meets ISO 10819 in the model"
+            );
+        }
+    }
+
+    #[test]
+    fn simulation_converges_to_the_exact_values() {
+        let m = models();
+        let exact = glove_test(&m).unwrap();
+        let sim = glove_test_simulated(&m, 30.0, 10_000.0, 7, Integrator::Exact).unwrap();
+        for (e, s) in exact.iter().zip(&sim) {
+            assert_eq!((&e.glove, &e.site), (&s.glove, &s.site));
+            // 30 s of random noise: the estimate's spread is well under 1 %
+            assert!((s.tr_m / e.tr_m - 1.0).abs() < 0.01, "{e:?} {s:?}");
+            assert!((s.tr_h / e.tr_h - 1.0).abs() < 0.01, "{e:?} {s:?}");
+        }
+    }
+
+    #[test]
+    fn bare_alone_is_an_error() {
+        let bare = load_models(None, &["bare".into()]).unwrap();
+        assert!(
+            glove_test(&bare)
+                .unwrap_err()
+                .to_string()
+                .contains("needs a glove")
+        );
+    }
+}

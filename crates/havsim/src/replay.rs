@@ -410,3 +410,208 @@ fn site_row(
             .collect(),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::load_models;
+    use havsim_iso::{Weighting, analog_magnitude};
+    use havsim_signal::MemorySource;
+
+    const FS: f64 = 10_000.0;
+
+    /// A sum of sines whose frequencies have whole cycles in the evaluated window.
+    fn multisine(duration_s: f64, tones: &[(f64, f64)]) -> Vec<f64> {
+        let n = (duration_s * FS) as usize;
+        (0..n)
+            .map(|k| {
+                let t = k as f64 / FS;
+                tones
+                    .iter()
+                    .map(|(f, a)| a * (2.0 * std::f64::consts::PI * f * t).sin())
+                    .sum()
+            })
+            .collect()
+    }
+
+    const TONES: [(f64, f64); 5] = [
+        (8.0, 3.0),
+        (31.5, 5.0),
+        (125.0, 10.0),
+        (400.0, 20.0),
+        (1000.0, 30.0),
+    ];
+
+    fn run(models: &[Model], opts: &ReplayOptions) -> ReplayResult {
+        let x = multisine(10.0, &TONES);
+        let mut src = MemorySource::mono("multisine", FS, "z", x).unwrap();
+        replay(&mut src, models, opts).unwrap()
+    }
+
+    #[test]
+    fn sum_of_sines_gives_the_exact_steady_state_a_w_at_every_site() {
+        let models = load_models(None, &[]).unwrap();
+        let opts = ReplayOptions {
+            settle_s: 2.0,
+            daily_hours: Some(2.0),
+            ..ReplayOptions::default()
+        };
+        let r = run(&models, &opts);
+        for m in &models {
+            for site in [Site::Fingers, Site::Palm, Site::Forearm] {
+                let want = (TONES
+                    .iter()
+                    .map(|&(f, a)| {
+                        (a * m.transmissibility(site, f).unwrap().norm()
+                            * analog_magnitude(Weighting::Wh, f))
+                        .powi(2)
+                    })
+                    .sum::<f64>()
+                    / 2.0)
+                    .sqrt();
+                let row = r
+                    .results
+                    .iter()
+                    .find(|x| x.glove == m.name && x.site == site.as_str())
+                    .unwrap();
+                assert!(
+                    (row.a_w_rms / want - 1.0).abs() < 0.005,
+                    "{} {site}: {} vs {want}",
+                    m.name,
+                    row.a_w_rms
+                );
+                let a8 = row.a8.unwrap();
+                assert!(
+                    (a8 - row.a_w_rms * 0.5).abs() < 1e-12,
+                    "A(8) for 2 h is a_w/2"
+                );
+            }
+        }
+        let handle_want = (TONES
+            .iter()
+            .map(|&(f, a)| (a * analog_magnitude(Weighting::Wh, f)).powi(2))
+            .sum::<f64>()
+            / 2.0)
+            .sqrt();
+        assert!(
+            (r.signal.a_hv / handle_want - 1.0).abs() < 0.002,
+            "{} vs {handle_want}",
+            r.signal.a_hv
+        );
+        assert_eq!(r.signal.axis_factor, 1.0);
+        // transmissibility column and change against bare are consistent with a_w
+        let bare_f = r
+            .results
+            .iter()
+            .find(|x| x.glove == "bare" && x.site == "fingers")
+            .unwrap()
+            .a_w_rms;
+        let air = r
+            .results
+            .iter()
+            .find(|x| x.glove == "air-bladder" && x.site == "fingers")
+            .unwrap();
+        assert!(
+            (air.change_vs_bare_pct.unwrap() - 100.0 * (air.a_w_rms / bare_f - 1.0)).abs() < 1e-9
+        );
+        assert!((air.transmissibility - air.a_w_rms / r.signal.a_hw_drive).abs() < 1e-12);
+    }
+
+    #[test]
+    fn parallel_and_serial_agree_and_dopri5_agrees() {
+        let models = load_models(None, &[]).unwrap();
+        let base = ReplayOptions {
+            settle_s: 1.0,
+            ..ReplayOptions::default()
+        };
+        let a = run(&models, &base);
+        let b = run(
+            &models,
+            &ReplayOptions {
+                parallel: false,
+                ..base.clone()
+            },
+        );
+        assert_eq!(a, b);
+        let bare = load_models(None, &["bare".into()]).unwrap();
+        let x = multisine(2.0, &TONES);
+        let opts = ReplayOptions {
+            settle_s: 1.0,
+            ..base
+        };
+        let mut src = MemorySource::mono("m", FS, "z", x.clone()).unwrap();
+        let exact = replay(&mut src, &bare, &opts).unwrap();
+        let mut src = MemorySource::mono("m", FS, "z", x).unwrap();
+        let dopri = replay(
+            &mut src,
+            &bare,
+            &ReplayOptions {
+                integrator: Integrator::Dopri5,
+                ..opts
+            },
+        )
+        .unwrap();
+        for (e, d) in exact.results.iter().zip(&dopri.results) {
+            assert!((e.a_w_rms / d.a_w_rms - 1.0).abs() < 1e-3, "{e:?} {d:?}");
+        }
+    }
+
+    #[test]
+    fn three_axes_give_the_vibration_total_value() {
+        // x, y, z channels: a_hv = sqrt(ax^2 + ay^2 + az^2), the model driven by z
+        let n = (4.0 * FS) as usize;
+        let mut data = Vec::with_capacity(3 * n);
+        for k in 0..n {
+            let t = k as f64 / FS;
+            let s = |f: f64, a: f64| a * (2.0 * std::f64::consts::PI * f * t).sin();
+            data.extend([s(80.0, 2.0), s(125.0, 4.0), s(160.0, 8.0)]);
+        }
+        let info = havsim_signal::SignalInfo {
+            source: "xyz".into(),
+            sample_rate_hz: FS,
+            channel_names: vec!["x".into(), "y".into(), "z".into()],
+            frames: Some(n as u64),
+            drive_channel: 2,
+            axes: Some([0, 1, 2]),
+            axis_factor: 1.0,
+            notes: vec![],
+            warnings: vec![],
+        };
+        let mut src = MemorySource::new(info, data).unwrap();
+        let r = replay(
+            &mut src,
+            &[],
+            &ReplayOptions {
+                settle_s: 1.0,
+                ..ReplayOptions::default()
+            },
+        )
+        .unwrap();
+        let w = |f: f64, a: f64| a * analog_magnitude(Weighting::Wh, f) / 2f64.sqrt();
+        let want = (w(80.0, 2.0).powi(2) + w(125.0, 4.0).powi(2) + w(160.0, 8.0).powi(2)).sqrt();
+        assert!(
+            (r.signal.a_hv / want - 1.0).abs() < 0.002,
+            "{} vs {want}",
+            r.signal.a_hv
+        );
+        assert!((r.signal.a_hw_drive / w(160.0, 8.0) - 1.0).abs() < 0.002);
+        assert_eq!(r.signal.axes.as_ref().unwrap().len(), 3);
+    }
+
+    #[test]
+    fn settle_longer_than_the_signal_is_an_error() {
+        let models = load_models(None, &["bare".into()]).unwrap();
+        let x = multisine(1.0, &TONES);
+        let mut src = MemorySource::mono("short", FS, "z", x).unwrap();
+        let e = replay(
+            &mut src,
+            &models,
+            &ReplayOptions {
+                settle_s: 5.0,
+                ..ReplayOptions::default()
+            },
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("nothing left to evaluate"), "{e}");
+    }
+}
