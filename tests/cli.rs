@@ -184,3 +184,322 @@ fn model_command_reports_modes_and_estimates() {
     assert_eq!(v["undamped_modes"].as_array().unwrap().len(), 8);
     assert!(Path::new(env!("CARGO_BIN_EXE_havsim")).exists());
 }
+
+fn tmp_signal(dir: &Path, name: &str, args: &[&str]) -> String {
+    let p = dir.join(name);
+    let mut a = vec!["synth"];
+    a.extend_from_slice(args);
+    a.extend_from_slice(&["-o", p.to_str().unwrap()]);
+    ok(&a);
+    p.to_str().unwrap().to_string()
+}
+
+#[test]
+fn synth_is_deterministic_and_hits_its_level() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = tmp_signal(
+        dir.path(),
+        "a.wav",
+        &[
+            "grinder",
+            "--duration",
+            "2",
+            "--fs",
+            "10000",
+            "--seed",
+            "5",
+            "--ahv",
+            "3",
+        ],
+    );
+    let b = tmp_signal(
+        dir.path(),
+        "b.wav",
+        &[
+            "grinder",
+            "--duration",
+            "2",
+            "--fs",
+            "10000",
+            "--seed",
+            "5",
+            "--ahv",
+            "3",
+        ],
+    );
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    // replay measures the a_hw that synth targeted
+    let out = ok(&["replay", &a, "--glove", "bare", "--format", "json"]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let ahv = v["signal"]["a_hv"].as_f64().unwrap();
+    assert!((ahv - 3.0).abs() < 1e-6, "{ahv}");
+    assert_eq!(v["signal"]["sample_rate_hz"], 10000.0);
+    assert!((v["signal"]["duration_s"].as_f64().unwrap() - 2.0).abs() < 1e-9);
+    assert_eq!(v["signal"]["axis_factor"], 1.0);
+    assert!(
+        fails(&[
+            "synth",
+            "jackhammer",
+            "-o",
+            dir.path().join("x.wav").to_str().unwrap()
+        ])
+        .contains("jackhammer")
+    );
+}
+
+#[test]
+fn replay_reports_every_glove_and_site() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = tmp_signal(
+        dir.path(),
+        "g.wav",
+        &["grinder", "--duration", "3", "--fs", "10000", "--ahv", "4"],
+    );
+    let out = ok(&[
+        "replay",
+        &s,
+        "--format",
+        "csv",
+        "--daily-hours",
+        "2",
+        "--settle",
+        "0.5",
+    ]);
+    let mut lines = out.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    for col in ["glove", "site", "a_w_rms", "a8", "change_vs_bare"] {
+        assert!(header.contains(&col), "{header:?}");
+    }
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 3 * 4, "3 gloves x handle + 3 sites");
+    let table = ok(&["replay", &s, "--daily-hours", "2"]);
+    assert!(
+        table.contains("model estimates") && table.contains("A(8)"),
+        "{table}"
+    );
+    let svg = dir.path().join("spectra.svg");
+    ok(&[
+        "replay",
+        &s,
+        "--glove",
+        "bare",
+        "--plot",
+        svg.to_str().unwrap(),
+    ]);
+    assert!(std::fs::read_to_string(&svg).unwrap().contains("fingers"));
+}
+
+#[test]
+fn replay_bad_input_is_a_clear_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.csv");
+    std::fs::write(&bad, "time,z\n0,1\n0.0001,x\n").unwrap();
+    let e = fails(&["replay", bad.to_str().unwrap()]);
+    assert!(e.contains("bad.csv") && e.contains("3"), "{e}");
+    let e = fails(&["replay", dir.path().join("none.wav").to_str().unwrap()]);
+    assert!(e.contains("none.wav"), "{e}");
+    let s = tmp_signal(
+        dir.path(),
+        "g.wav",
+        &["grinder", "--duration", "1", "--fs", "10000"],
+    );
+    assert!(fails(&["replay", &s, "--daily-hours", "30"]).contains("daily-hours"));
+    assert!(fails(&["replay", &s, "--integrator", "dop853"]).contains("dop853"));
+}
+
+#[test]
+fn simulate_writes_the_site_waveforms() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = tmp_signal(
+        dir.path(),
+        "g.wav",
+        &["grinder", "--duration", "1", "--fs", "10000"],
+    );
+    let out = dir.path().join("sites.csv");
+    ok(&[
+        "simulate",
+        &s,
+        "--glove",
+        "bare",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    let text = std::fs::read_to_string(&out).unwrap();
+    let header = text.lines().find(|l| !l.starts_with('#')).unwrap();
+    assert_eq!(header, "time_s,handle,fingers,palm,forearm");
+    assert_eq!(
+        text.lines().filter(|l| !l.starts_with('#')).count(),
+        1 + 10_000
+    );
+    let wav = dir.path().join("sites.wav");
+    ok(&[
+        "simulate",
+        &s,
+        "--glove",
+        "bare",
+        "--glove",
+        "air-bladder",
+        "-o",
+        wav.to_str().unwrap(),
+    ]);
+    let bytes = std::fs::read(&wav).unwrap();
+    assert_eq!(&bytes[..4], b"RIFF");
+    // 1 + 2 x 3 channels of f32
+    assert_eq!(u16::from_le_bytes([bytes[22], bytes[23]]), 7);
+}
+
+#[test]
+fn exposure_worked_examples() {
+    let out = ok(&["exposure", "--tool", "breaker=7.4@2.5h", "--format", "json"]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!((v["a8"].as_f64().unwrap() - 4.1).abs() < 0.05);
+    let out = ok(&[
+        "exposure",
+        "--tool",
+        "saw=4.6@2h",
+        "--tool",
+        "trimmer=6.0@1h",
+        "--tool",
+        "other=3.6@2h",
+        "--format",
+        "json",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!((v["a8"].as_f64().unwrap() - 3.61).abs() < 0.005);
+    let tools = v["tools"].as_array().unwrap();
+    for (t, want) in tools.iter().zip([2.30, 2.12, 1.80]) {
+        assert!((t["a8"].as_f64().unwrap() - want).abs() < 0.005);
+        assert!(t["name"].is_string() && t["duration_h"].is_number() && t["points"].is_number());
+    }
+    let out = ok(&["exposure", "--tool", "grinder=5@3h"]);
+    assert!(out.contains("150 points") || out.contains(" 150"), "{out}");
+    assert!(fails(&["exposure", "--tool", "g=5@25h"]).contains("24"));
+    assert!(fails(&["exposure", "--tool", "g=0@2h"]).contains("> 0"));
+    assert!(fails(&["exposure", "--tool", "g=5@two hours"]).contains("duration"));
+    // a signal file as the value: evaluated at the handle
+    let dir = tempfile::tempdir().unwrap();
+    let s = tmp_signal(
+        dir.path(),
+        "g.wav",
+        &["grinder", "--duration", "2", "--fs", "10000", "--ahv", "5"],
+    );
+    let out = ok(&[
+        "exposure",
+        "--tool",
+        &format!("grinder={s}@3h"),
+        "--format",
+        "json",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(
+        (v["points"].as_f64().unwrap() - 150.0).abs() < 1e-3,
+        "{out}"
+    );
+}
+
+#[test]
+fn glove_test_json_says_it_is_an_estimate() {
+    let out = ok(&["glove-test", "--format", "json"]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(v["note"].as_str().unwrap().contains("not a certification"));
+    let r = v["results"].as_array().unwrap();
+    assert_eq!(r.len(), 4);
+    for x in r {
+        assert!(
+            x["tr_m"].as_f64().unwrap() > 0.5 && x["tr_h"].is_number() && x["passes"].is_boolean()
+        );
+        assert!(x["site"] == "palm" || x["site"] == "fingers");
+    }
+    assert!(fails(&["glove-test", "--glove", "bare"]).contains("needs a glove"));
+}
+
+#[test]
+fn batch_writes_results_and_survives_a_bad_tool() {
+    let dir = tempfile::tempdir().unwrap();
+    let scen = dir.path().join("day.toml");
+    std::fs::write(
+        &scen,
+        r#"
+[scenario]
+name = "day"
+[options]
+settle_s = 0.5
+[[tools]]
+name = "grinder"
+duration = "2h"
+synth = "grinder"
+[tools.params]
+duration_s = 2
+sample_rate_hz = 10000
+[[tools]]
+name = "broken"
+duration = "1h"
+signal = "missing.wav"
+"#,
+    )
+    .unwrap();
+    let out_dir = dir.path().join("out");
+    let o = havsim(&[
+        "batch",
+        scen.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--format",
+        "csv",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "a failed tool makes the exit code non-zero"
+    );
+    assert!(
+        stderr(&o).contains("broken") && stderr(&o).contains("missing.wav"),
+        "{}",
+        stderr(&o)
+    );
+    let csv = stdout(&o);
+    assert!(
+        csv.lines()
+            .next()
+            .unwrap()
+            .starts_with("tool,glove,site,a_w_rms")
+    );
+    assert_eq!(csv.lines().count(), 1 + 3 * 4);
+    for f in [
+        "results.csv",
+        "results.json",
+        "report.md",
+        "transmissibility.svg",
+        "bars-grinder.svg",
+        "spectra-grinder.svg",
+    ] {
+        assert!(out_dir.join(f).exists(), "{f}");
+    }
+    assert!(
+        !std::fs::read_dir(&out_dir).unwrap().any(|e| e
+            .unwrap()
+            .file_name()
+            .to_string_lossy()
+            .ends_with(".tmp"))
+    );
+    let e = fails(&["batch", dir.path().join("nope.toml").to_str().unwrap()]);
+    assert!(e.contains("nope.toml"), "{e}");
+}
+
+#[test]
+fn workshop_scenario_runs() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let dir = tempfile::tempdir().unwrap();
+    let out = ok(&[
+        "batch",
+        root.join("scenarios/workshop.toml").to_str().unwrap(),
+        "--out",
+        dir.path().to_str().unwrap(),
+        "--format",
+        "json",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["tools"].as_array().unwrap().len(), 3);
+    assert!(v["failures"].as_array().unwrap().is_empty());
+    assert!(dir.path().join("report.md").exists());
+}
