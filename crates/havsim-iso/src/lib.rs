@@ -33,8 +33,11 @@
 //! # Ok::<(), havsim_iso::IsoError>(())
 //! ```
 
+mod antialias;
 mod error;
+mod kernel;
 mod weighting;
+mod welch;
 
 pub mod exposure;
 pub mod iso10819;

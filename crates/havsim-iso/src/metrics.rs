@@ -15,9 +15,10 @@
 //! The first `settle_s` seconds run through the filters (so their transient dies out) but are
 //! left out of every metric.
 
-use crate::{F1_HZ, IsoError, Weighting, WeightingFilter, analog_magnitude};
-use realfft::num_complex::Complex;
-use realfft::{RealFftPlanner, RealToComplex};
+use crate::antialias::Decimation;
+use crate::kernel::{Coefs, Core, Isa};
+use crate::welch::{WelchChannel, WelchPlan, WelchWork};
+use crate::{IsoError, Weighting, WeightingFilter};
 use std::sync::Arc;
 
 /// Time constant of the exponential running r.m.s. used for the MTVV, s.
@@ -107,134 +108,86 @@ impl SiteMetrics {
     }
 }
 
-/// Welch power-spectrum accumulator for the band analysis.
+/// Samples per lane the kernels run between bookkeeping steps (scratch buffers hold this many
+/// frames).
+const CHUNK: usize = 256;
+
+fn check_settle(settle_s: f64) -> Result<(), IsoError> {
+    if !settle_s.is_finite() || settle_s < 0.0 {
+        return Err(IsoError::SettleTime { settle_s });
+    }
+    Ok(())
+}
+
+fn coefs(fs: f64, dec: Option<&Decimation>) -> Result<Coefs, IsoError> {
+    let filter = WeightingFilter::new(Weighting::Wh, fs)?;
+    let identity = [1.0, 0.0, 0.0, 0.0, 0.0];
+    Ok(Coefs {
+        wh: filter.wh_sections(),
+        aa: match dec {
+            Some(d) => [
+                d.sections[0].coefs(),
+                d.sections[1].coefs(),
+                d.sections[2].coefs(),
+            ],
+            None => [identity; 3],
+        },
+        alpha: 1.0 - (-1.0 / (RUNNING_RMS_TAU_S * fs)).exp(),
+    })
+}
+
+fn metrics_of<const W: usize>(core: &Core<W>, l: usize, fs: f64, bands: Vec<Band>) -> SiteMetrics {
+    let (sw2, sbl2) = core.lanes.sums(l);
+    let n = core.n.max(1) as f64;
+    let a_w_rms = (sw2 / n).sqrt();
+    let peak = core.lanes.peak[l];
+    SiteMetrics {
+        a_w_rms,
+        a_bl_rms: (sbl2 / n).sqrt(),
+        mtvv: core.lanes.max_ms[l].sqrt(),
+        peak_w: peak,
+        crest_factor: if a_w_rms > 0.0 { peak / a_w_rms } else { 0.0 },
+        duration_s: core.n as f64 / fs,
+        samples: core.n,
+        bands,
+    }
+}
+
+/// The band analysis of one [`SiteMeter`].
 #[derive(Clone)]
-struct Welch {
-    fft: Arc<dyn RealToComplex<f64>>,
-    n: usize,
-    window: Vec<f64>,
-    win_pow: f64,
-    buf: Vec<f64>,
-    filled: usize,
-    input: Vec<f64>,
-    output: Vec<Complex<f64>>,
-    scratch: Vec<Complex<f64>>,
-    acc: Vec<f64>,
-    segments: u64,
-}
-
-impl Welch {
-    fn new(fs: f64) -> Self {
-        let n = ((fs / MAX_BIN_WIDTH_HZ).ceil() as usize).next_power_of_two();
-        let fft = RealFftPlanner::<f64>::new().plan_fft_forward(n);
-        let window = hann(n);
-        let win_pow = window.iter().map(|w| w * w).sum();
-        Self {
-            input: fft.make_input_vec(),
-            output: fft.make_output_vec(),
-            scratch: fft.make_scratch_vec(),
-            acc: vec![0.0; n / 2 + 1],
-            buf: vec![0.0; n],
-            filled: 0,
-            window,
-            win_pow,
-            fft,
-            n,
-            segments: 0,
-        }
-    }
-
-    fn push(&mut self, mut x: &[f64]) {
-        while !x.is_empty() {
-            let take = (self.n - self.filled).min(x.len());
-            self.buf[self.filled..self.filled + take].copy_from_slice(&x[..take]);
-            self.filled += take;
-            x = &x[take..];
-            if self.filled == self.n {
-                self.segment();
-                let half = self.n / 2;
-                self.buf.copy_within(half.., 0);
-                self.filled = self.n - half;
-            }
-        }
-    }
-
-    fn segment(&mut self) {
-        for ((i, b), w) in self.input.iter_mut().zip(&self.buf).zip(&self.window) {
-            *i = b * w;
-        }
-        self.fft
-            .process_with_scratch(&mut self.input, &mut self.output, &mut self.scratch)
-            .expect("FFT buffers have the planned sizes");
-        for (a, c) in self.acc.iter_mut().zip(&self.output) {
-            *a += c.norm_sqr();
-        }
-        self.segments += 1;
-    }
-
-    /// One-sided power per bin, (m/s²)² (sums to the mean square), and the bin width.
-    fn bin_power(&self, fs: f64) -> (Vec<f64>, f64) {
-        let df = fs / self.n as f64;
-        if self.segments > 0 {
-            let scale = 2.0 / (self.n as f64 * self.win_pow * self.segments as f64);
-            return (self.acc.iter().map(|a| a * scale).collect(), df);
-        }
-        // Shorter than one segment: one Hann-windowed periodogram of what there is, zero-padded.
-        let len = self.filled;
-        if len < 2 {
-            return (vec![0.0; self.n / 2 + 1], df);
-        }
-        let w = hann(len);
-        let win_pow: f64 = w.iter().map(|v| v * v).sum();
-        let mut input = self.fft.make_input_vec();
-        for ((i, b), w) in input.iter_mut().zip(&self.buf[..len]).zip(&w) {
-            *i = b * w;
-        }
-        let mut output = self.fft.make_output_vec();
-        let mut scratch = self.fft.make_scratch_vec();
-        self.fft
-            .process_with_scratch(&mut input, &mut output, &mut scratch)
-            .expect("FFT buffers have the planned sizes");
-        // Zero-padding to n keeps Σ|X|² = n·Σ|w x|² over all n bins.
-        let scale = 2.0 / (self.n as f64 * win_pow);
-        (output.iter().map(|c| c.norm_sqr() * scale).collect(), df)
-    }
-}
-
-fn hann(n: usize) -> Vec<f64> {
-    // Periodic Hann (the right one for Welch averaging with 50 % overlap).
-    (0..n)
-        .map(|i| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / n as f64).cos())
-        .collect()
+struct SiteBands {
+    dec: Decimation,
+    plan: Arc<WelchPlan>,
+    work: WelchWork,
+    welch: WelchChannel,
+    out: Vec<[f64; 1]>,
 }
 
 /// Streaming per-site meter: see the [module docs](self).
 ///
-/// `process` allocates nothing; the state is the filters, a few accumulators and, with bands,
-/// the Welch buffers (about 4.5·N·8 bytes for an FFT of N = 2^⌈log2(fs/0.25 Hz)⌉ points, e.g.
-/// 4.7 MB at 20 kHz). Memory does not grow with the signal length.
+/// `process` allocates nothing. Without bands the state is a few hundred bytes inline; with
+/// bands add the Welch buffers of the decimated signal (about 32 bytes per FFT point, the FFT
+/// having ≈ 4·fs_d points for fs_d ≈ 4–5 kHz: ≈ 0.6 MB at any rate from 8 to 51.2 kHz, see
+/// [`SiteMeter::heap_bytes`]). The FFT plan and window are shared by all meters with the same
+/// FFT length. Memory does not grow with the signal length.
+///
+/// For several sites sampled together, [`MeterBank`] gives the same results several times
+/// faster.
 #[derive(Clone)]
 pub struct SiteMeter {
     fs: f64,
-    settle_left: u64,
-    filter: WeightingFilter,
-    sum_w2: f64,
-    sum_bl2: f64,
-    n: u64,
-    peak: f64,
-    alpha: f64,
-    run_ms: f64,
-    max_ms: f64,
-    welch: Option<Box<Welch>>,
+    coefs: Coefs,
+    core: Core<1>,
+    bands: Option<Box<SiteBands>>,
 }
 
 impl std::fmt::Debug for SiteMeter {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("SiteMeter")
             .field("sample_rate_hz", &self.fs)
-            .field("settle_samples_left", &self.settle_left)
-            .field("samples", &self.n)
-            .field("bands", &self.welch.is_some())
+            .field("settle_samples_left", &self.core.settle_left)
+            .field("samples", &self.core.n)
+            .field("bands", &self.bands.is_some())
             .finish()
     }
 }
@@ -250,7 +203,16 @@ impl SiteMeter {
     /// [`IsoError::SampleRate`] or [`IsoError::SettleTime`].
     pub fn new(sample_rate_hz: f64, settle_s: f64) -> Result<Self, IsoError> {
         let mut m = Self::without_bands(sample_rate_hz, settle_s)?;
-        m.welch = Some(Box::new(Welch::new(sample_rate_hz)));
+        let dec = Decimation::new(sample_rate_hz);
+        m.coefs = coefs(sample_rate_hz, Some(&dec))?;
+        let plan = WelchPlan::get(WelchPlan::length_for(dec.rate_hz));
+        m.bands = Some(Box::new(SiteBands {
+            work: WelchWork::new(&plan),
+            welch: WelchChannel::new(&plan),
+            out: vec![[0.0]; CHUNK],
+            dec,
+            plan,
+        }));
         Ok(m)
     }
 
@@ -260,22 +222,13 @@ impl SiteMeter {
     /// # Errors
     /// As [`SiteMeter::new`].
     pub fn without_bands(sample_rate_hz: f64, settle_s: f64) -> Result<Self, IsoError> {
-        let filter = WeightingFilter::new(Weighting::Wh, sample_rate_hz)?;
-        if !settle_s.is_finite() || settle_s < 0.0 {
-            return Err(IsoError::SettleTime { settle_s });
-        }
+        let coefs = coefs(sample_rate_hz, None)?;
+        check_settle(settle_s)?;
         Ok(Self {
             fs: sample_rate_hz,
-            settle_left: (settle_s * sample_rate_hz).round() as u64,
-            filter,
-            sum_w2: 0.0,
-            sum_bl2: 0.0,
-            n: 0,
-            peak: 0.0,
-            alpha: 1.0 - (-1.0 / (RUNNING_RMS_TAU_S * sample_rate_hz)).exp(),
-            run_ms: 0.0,
-            max_ms: 0.0,
-            welch: None,
+            coefs,
+            core: Core::new((settle_s * sample_rate_hz).round() as u64),
+            bands: None,
         })
     }
 
@@ -286,92 +239,411 @@ impl SiteMeter {
 
     /// FFT bin width of the band analysis, Hz (`None` without bands).
     pub fn bin_width_hz(&self) -> Option<f64> {
-        self.welch.as_ref().map(|w| self.fs / w.n as f64)
+        self.bands.as_ref().map(|b| b.dec.rate_hz / b.plan.n as f64)
+    }
+
+    /// Sample rate of the decimated signal the band spectrum is taken of, Hz (`None` without
+    /// bands; equal to the sample rate below about 7 kHz, where there is no decimation).
+    pub fn band_sample_rate_hz(&self) -> Option<f64> {
+        self.bands.as_ref().map(|b| b.dec.rate_hz)
+    }
+
+    /// Heap memory this meter owns, bytes (0 without bands). The FFT plan and window, shared
+    /// with every other meter of the same FFT length, are not counted.
+    pub fn heap_bytes(&self) -> usize {
+        self.bands.as_ref().map_or(0, |b| {
+            std::mem::size_of::<SiteBands>()
+                + b.work.heap_bytes()
+                + b.welch.heap_bytes()
+                + b.out.capacity() * 8
+        })
     }
 
     /// Feeds a block of raw (unweighted) site acceleration, m/s². Any block size; the result
     /// does not depend on how the signal is split into blocks.
     pub fn process(&mut self, block: &[f64]) {
-        let skip = (self.settle_left.min(block.len() as u64)) as usize;
-        let (settle, eval) = block.split_at(skip);
-        self.settle_left -= skip as u64;
-        for &x in settle {
-            self.filter.tick_both(x);
-        }
-        if eval.is_empty() {
-            return;
-        }
-        // Partial sums per block keep the long-run sums accurate (pairwise-ish summation).
-        let (mut s_w2, mut s_bl2) = (0.0, 0.0);
-        let (mut peak, mut run, mut max_ms) = (self.peak, self.run_ms, self.max_ms);
-        let alpha = self.alpha;
-        for &x in eval {
-            let (bl, w) = self.filter.tick_both(x);
-            let w2 = w * w;
-            s_w2 += w2;
-            s_bl2 += bl * bl;
-            peak = peak.max(w.abs());
-            run += alpha * (w2 - run);
-            max_ms = max_ms.max(run);
-        }
-        self.sum_w2 += s_w2;
-        self.sum_bl2 += s_bl2;
-        self.peak = peak;
-        self.run_ms = run;
-        self.max_ms = max_ms;
-        self.n += eval.len() as u64;
-        if let Some(w) = self.welch.as_mut() {
-            w.push(eval);
+        // SAFETY: `[f64; 1]` has the size, alignment and validity of `f64`.
+        let xs: &[[f64; 1]] =
+            unsafe { std::slice::from_raw_parts(block.as_ptr().cast(), block.len()) };
+        match self.bands.as_deref_mut() {
+            None => self
+                .core
+                .feed::<false>(&self.coefs, Isa::Baseline, 1, xs, &mut [], |_, _| {}),
+            Some(SiteBands {
+                dec,
+                plan,
+                work,
+                welch,
+                out,
+            }) => {
+                let factor = dec.factor;
+                self.core.feed::<true>(
+                    &self.coefs,
+                    Isa::Baseline,
+                    factor as u64,
+                    xs,
+                    out,
+                    |o, first| {
+                        welch.push(
+                            plan,
+                            work,
+                            o.iter().skip(first).step_by(factor).map(|v| v[0]),
+                        );
+                    },
+                );
+            }
         }
     }
 
     /// The metrics so far (the meter can go on afterwards). All zero before any evaluated
     /// sample.
     pub fn finish(&self) -> SiteMetrics {
-        let n = self.n.max(1) as f64;
-        let a_w_rms = (self.sum_w2 / n).sqrt();
-        let bands = match &self.welch {
+        let bands = match &self.bands {
             None => Vec::new(),
-            Some(w) => self.bands(w),
+            Some(b) => b.welch.bands(&b.plan, &b.dec),
         };
-        SiteMetrics {
-            a_w_rms,
-            a_bl_rms: (self.sum_bl2 / n).sqrt(),
-            mtvv: self.max_ms.sqrt(),
-            peak_w: self.peak,
-            crest_factor: if a_w_rms > 0.0 {
-                self.peak / a_w_rms
-            } else {
-                0.0
-            },
-            duration_s: self.n as f64 / self.fs,
-            samples: self.n,
-            bands,
+        metrics_of(&self.core, 0, self.fs, bands)
+    }
+}
+
+/// Where a bank's samples come from.
+trait FrameSource {
+    /// Writes samples pos..pos + xs.len() of channels first..first + used into lanes 0..used.
+    fn fill<const W: usize>(&self, xs: &mut [[f64; W]], first: usize, used: usize, pos: usize);
+}
+
+/// One slice per channel.
+struct Planar<'a>(&'a [&'a [f64]]);
+
+impl FrameSource for Planar<'_> {
+    #[inline(always)]
+    fn fill<const W: usize>(&self, xs: &mut [[f64; W]], first: usize, used: usize, pos: usize) {
+        for (l, src) in self.0[first..first + used].iter().enumerate() {
+            for (d, &v) in xs.iter_mut().zip(&src[pos..]) {
+                d[l] = v;
+            }
+        }
+    }
+}
+
+/// Frames of k channels.
+struct Interleaved<'a> {
+    frames: &'a [f64],
+    k: usize,
+}
+
+impl FrameSource for Interleaved<'_> {
+    #[inline(always)]
+    fn fill<const W: usize>(&self, xs: &mut [[f64; W]], first: usize, used: usize, pos: usize) {
+        let k = self.k;
+        for (d, f) in xs.iter_mut().zip(self.frames[pos * k..].chunks_exact(k)) {
+            d[..used].copy_from_slice(&f[first..first + used]);
+        }
+    }
+}
+
+/// A group of W channels run in lockstep, with its transposition scratch.
+#[derive(Clone)]
+struct Group<const W: usize> {
+    first: usize,
+    used: usize,
+    core: Core<W>,
+    xs: Vec<[f64; W]>,
+    out: Vec<[f64; W]>,
+}
+
+impl<const W: usize> Group<W> {
+    fn new(first: usize, used: usize, settle: u64, bands: bool) -> Self {
+        Self {
+            first,
+            used,
+            core: Core::new(settle),
+            xs: vec![[0.0; W]; CHUNK],
+            out: vec![[0.0; W]; if bands { CHUNK } else { 0 }],
         }
     }
 
-    fn bands(&self, w: &Welch) -> Vec<Band> {
-        let (p, df) = w.bin_power(self.fs);
-        let mut bands = third_octave_bands();
-        for b in &mut bands {
-            let (mut ms, mut wms) = (0.0, 0.0);
-            let k0 = ((b.lower_hz / df - 0.5).floor().max(0.0)) as usize;
-            let k1 = ((b.upper_hz / df + 0.5).ceil() as usize).min(p.len() - 1);
-            for (k, &pk) in p.iter().enumerate().take(k1 + 1).skip(k0) {
-                // Fraction of bin k's interval [(k - ½)df, (k + ½)df] inside the band.
-                let f = k as f64 * df;
-                let lo = (f - 0.5 * df).max(b.lower_hz);
-                let hi = (f + 0.5 * df).min(b.upper_hz);
-                if hi <= lo {
-                    continue;
+    fn heap_bytes(&self) -> usize {
+        (self.xs.capacity() + self.out.capacity()) * W * 8
+    }
+
+    /// Runs `len` samples of the group's channels from `src` (lanes ≥ used stay zero).
+    fn run(
+        &mut self,
+        len: usize,
+        c: &Coefs,
+        isa: Isa,
+        bands: Option<&mut BankBands>,
+        src: &impl FrameSource,
+    ) {
+        let mut pos = 0;
+        match bands {
+            None => {
+                while pos < len {
+                    let k = CHUNK.min(len - pos);
+                    let xs = &mut self.xs[..k];
+                    src.fill(xs, self.first, self.used, pos);
+                    self.core.feed::<false>(c, isa, 1, xs, &mut [], |_, _| {});
+                    pos += k;
                 }
-                let part = pk * (hi - lo) / df;
-                ms += part;
-                wms += part * analog_magnitude(Weighting::Wh, f.max(F1_HZ * 1e-3)).powi(2);
             }
-            b.rms = ms.sqrt();
-            b.weighted_rms = wms.sqrt();
+            Some(b) => {
+                let factor = b.dec.factor;
+                let chans = &mut b.welch[self.first..self.first + self.used];
+                while pos < len {
+                    let k = CHUNK.min(len - pos);
+                    let xs = &mut self.xs[..k];
+                    src.fill(xs, self.first, self.used, pos);
+                    self.core
+                        .feed::<true>(c, isa, factor as u64, xs, &mut self.out, |o, first| {
+                            for (l, ch) in chans.iter_mut().enumerate() {
+                                ch.push(
+                                    &b.plan,
+                                    &mut b.work,
+                                    o.iter().skip(first).step_by(factor).map(|v| v[l]),
+                                );
+                            }
+                        });
+                    pos += k;
+                }
+            }
         }
-        bands
+    }
+}
+
+#[derive(Clone)]
+enum AnyGroup {
+    L4(Box<Group<4>>),
+    L8(Box<Group<8>>),
+}
+
+/// Band analysis of a [`MeterBank`]: one Welch state per channel, shared work buffers.
+#[derive(Clone)]
+struct BankBands {
+    dec: Decimation,
+    plan: Arc<WelchPlan>,
+    work: WelchWork,
+    welch: Vec<WelchChannel>,
+}
+
+/// K site meters run in lockstep: the same metrics as K independent [`SiteMeter`]s
+/// (bit-identical: every channel goes through exactly the same floating-point operations), but
+/// with the filter states of 4 or 8 channels in one `[f64; W]` array so that each operation is
+/// a SIMD instruction across channels. AVX2 is used when the CPU has it (detected at run time);
+/// otherwise the baseline build (SSE2 on x86_64: two channels per instruction).
+///
+/// Input is planar ([`MeterBank::process`]: one slice per channel) or interleaved
+/// ([`MeterBank::process_interleaved`]). `process` allocates nothing. With bands, each channel
+/// owns its Welch segment buffer and power accumulator (≈ 12 bytes per FFT point, ≈ 0.25 MB
+/// at 8–51.2 kHz) and the FFT work buffers are shared by the bank.
+///
+/// ```
+/// use havsim_iso::metrics::{MeterBank, SiteMeter};
+/// let fs = 10_000.0;
+/// let sig: Vec<Vec<f64>> = (0..4)
+///     .map(|c| (0..30_000).map(|i| ((i * (c + 3)) % 17) as f64 - 8.0).collect())
+///     .collect();
+/// let mut bank = MeterBank::new(4, fs, 1.0, false)?;
+/// let planar: Vec<&[f64]> = sig.iter().map(|s| s.as_slice()).collect();
+/// bank.process(&planar);
+/// let m = bank.finish();
+/// let mut one = SiteMeter::without_bands(fs, 1.0)?;
+/// one.process(&sig[2]);
+/// assert_eq!(m[2], one.finish());
+/// # Ok::<(), havsim_iso::IsoError>(())
+/// ```
+#[derive(Clone)]
+pub struct MeterBank {
+    channels: usize,
+    fs: f64,
+    coefs: Coefs,
+    isa: Isa,
+    groups: Vec<AnyGroup>,
+    bands: Option<Box<BankBands>>,
+}
+
+impl std::fmt::Debug for MeterBank {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("MeterBank")
+            .field("channels", &self.channels)
+            .field("sample_rate_hz", &self.fs)
+            .field("bands", &self.bands.is_some())
+            .field("simd", &self.simd())
+            .finish()
+    }
+}
+
+impl MeterBank {
+    /// `channels` meters at `sample_rate_hz` (Hz, ≥ 2500), dropping the first `settle_s`
+    /// seconds (as [`SiteMeter::new`]); `bands`: with the one-third-octave band analysis.
+    ///
+    /// # Errors
+    /// [`IsoError::SampleRate`], [`IsoError::SettleTime`], or [`IsoError::Invalid`] for zero
+    /// channels.
+    pub fn new(
+        channels: usize,
+        sample_rate_hz: f64,
+        settle_s: f64,
+        bands: bool,
+    ) -> Result<Self, IsoError> {
+        WeightingFilter::new(Weighting::Wh, sample_rate_hz)?;
+        check_settle(settle_s)?;
+        if channels == 0 {
+            return Err(IsoError::Invalid(
+                "a meter bank needs at least one channel (one per measurement site)".into(),
+            ));
+        }
+        let settle = (settle_s * sample_rate_hz).round() as u64;
+        let mut groups = Vec::new();
+        let mut first = 0;
+        while first < channels {
+            let left = channels - first;
+            if left <= 4 {
+                groups.push(AnyGroup::L4(Box::new(Group::new(
+                    first, left, settle, bands,
+                ))));
+                first += left;
+            } else {
+                let used = left.min(8);
+                groups.push(AnyGroup::L8(Box::new(Group::new(
+                    first, used, settle, bands,
+                ))));
+                first += used;
+            }
+        }
+        let (coefs, bands) = if bands {
+            let dec = Decimation::new(sample_rate_hz);
+            let plan = WelchPlan::get(WelchPlan::length_for(dec.rate_hz));
+            (
+                coefs(sample_rate_hz, Some(&dec))?,
+                Some(Box::new(BankBands {
+                    work: WelchWork::new(&plan),
+                    welch: (0..channels).map(|_| WelchChannel::new(&plan)).collect(),
+                    dec,
+                    plan,
+                })),
+            )
+        } else {
+            (coefs(sample_rate_hz, None)?, None)
+        };
+        Ok(Self {
+            channels,
+            fs: sample_rate_hz,
+            coefs,
+            isa: Isa::detect(),
+            groups,
+            bands,
+        })
+    }
+
+    /// Number of channels.
+    pub fn channels(&self) -> usize {
+        self.channels
+    }
+
+    /// The sample rate, Hz.
+    pub fn sample_rate_hz(&self) -> f64 {
+        self.fs
+    }
+
+    /// The SIMD instruction set in use ("avx2" or "baseline").
+    pub fn simd(&self) -> &'static str {
+        match self.isa {
+            Isa::Baseline => "baseline",
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => "avx2",
+        }
+    }
+
+    /// FFT bin width of the band analysis, Hz (`None` without bands).
+    pub fn bin_width_hz(&self) -> Option<f64> {
+        self.bands.as_ref().map(|b| b.dec.rate_hz / b.plan.n as f64)
+    }
+
+    /// Sample rate of the decimated band signal, Hz (`None` without bands).
+    pub fn band_sample_rate_hz(&self) -> Option<f64> {
+        self.bands.as_ref().map(|b| b.dec.rate_hz)
+    }
+
+    /// Heap memory the bank owns, bytes (the shared FFT plan and window not counted).
+    pub fn heap_bytes(&self) -> usize {
+        let groups: usize = self
+            .groups
+            .iter()
+            .map(|g| match g {
+                AnyGroup::L4(g) => g.heap_bytes() + std::mem::size_of::<Group<4>>(),
+                AnyGroup::L8(g) => g.heap_bytes() + std::mem::size_of::<Group<8>>(),
+            })
+            .sum();
+        groups
+            + self.bands.as_ref().map_or(0, |b| {
+                std::mem::size_of::<BankBands>()
+                    + b.work.heap_bytes()
+                    + b.welch.iter().map(WelchChannel::heap_bytes).sum::<usize>()
+            })
+    }
+
+    /// Feeds one block per channel (planar): `inputs[c]` is the raw (unweighted) acceleration
+    /// of channel c, m/s². Any block length; the result does not depend on the split.
+    ///
+    /// # Panics
+    /// If `inputs.len()` is not the number of channels or the slices differ in length.
+    pub fn process(&mut self, inputs: &[&[f64]]) {
+        assert_eq!(
+            inputs.len(),
+            self.channels,
+            "MeterBank::process: one input slice per channel"
+        );
+        let len = inputs[0].len();
+        assert!(
+            inputs.iter().all(|x| x.len() == len),
+            "MeterBank::process: all channels' blocks must have the same length"
+        );
+        self.run(len, &Planar(inputs));
+    }
+
+    /// Feeds interleaved frames: `frames[i·K + c]` is sample i of channel c (K channels).
+    ///
+    /// # Panics
+    /// If `frames.len()` is not a multiple of the number of channels.
+    pub fn process_interleaved(&mut self, frames: &[f64]) {
+        let k = self.channels;
+        assert!(
+            frames.len() % k == 0,
+            "MeterBank::process_interleaved: the length must be a multiple of the channel count"
+        );
+        self.run(frames.len() / k, &Interleaved { frames, k });
+    }
+
+    fn run(&mut self, len: usize, src: &impl FrameSource) {
+        let (c, isa) = (&self.coefs, self.isa);
+        for g in &mut self.groups {
+            match g {
+                AnyGroup::L4(g) => g.run(len, c, isa, self.bands.as_deref_mut(), src),
+                AnyGroup::L8(g) => g.run(len, c, isa, self.bands.as_deref_mut(), src),
+            }
+        }
+    }
+
+    /// The metrics of every channel so far, in channel order.
+    pub fn finish(&self) -> Vec<SiteMetrics> {
+        let mut out = Vec::with_capacity(self.channels);
+        for g in &self.groups {
+            match g {
+                AnyGroup::L4(g) => self.finish_group(g, &mut out),
+                AnyGroup::L8(g) => self.finish_group(g, &mut out),
+            }
+        }
+        out
+    }
+
+    fn finish_group<const W: usize>(&self, g: &Group<W>, out: &mut Vec<SiteMetrics>) {
+        for l in 0..g.used {
+            let bands = match &self.bands {
+                None => Vec::new(),
+                Some(b) => b.welch[g.first + l].bands(&b.plan, &b.dec),
+            };
+            out.push(metrics_of(&g.core, l, self.fs, bands));
+        }
     }
 }

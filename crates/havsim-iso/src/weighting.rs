@@ -136,6 +136,30 @@ impl Biquad {
         self.s2 = 0.0;
     }
 
+    /// A section with coefficients [b0, b1, b2, a1, a2] and zero state.
+    pub(crate) fn from_coefs(c: [f64; 5]) -> Self {
+        Self {
+            b0: c[0],
+            b1: c[1],
+            b2: c[2],
+            a1: c[3],
+            a2: c[4],
+            s1: 0.0,
+            s2: 0.0,
+        }
+    }
+
+    /// The coefficients [b0, b1, b2, a1, a2].
+    pub(crate) fn coefs(&self) -> [f64; 5] {
+        [self.b0, self.b1, self.b2, self.a1, self.a2]
+    }
+
+    /// Complex response at `om` rad/sample, as (re, im).
+    pub(crate) fn response_parts(&self, om: f64) -> (f64, f64) {
+        let h = self.response(om);
+        (h.re, h.im)
+    }
+
     /// Complex response at normalised angular frequency `om` (rad/sample).
     fn response(&self, om: f64) -> C {
         let (s1, c1) = om.sin_cos();
@@ -302,21 +326,32 @@ impl WeightingFilter {
         y
     }
 
-    /// For a [`Weighting::Wh`] filter: one sample through the shared band-limiting stages, and
-    /// then the weighting stage; returns (W_h-bl output, W_h output).
-    #[inline(always)]
-    pub(crate) fn tick_both(&mut self, x: f64) -> (f64, f64) {
-        debug_assert_eq!(self.n_sections, 3);
-        let [s0, s1, s2] = &mut self.sections;
-        let bl = s1.tick(s0.tick(x));
-        (bl, s2.tick(bl))
-    }
-
     /// Clears the state (as freshly constructed).
     pub fn reset(&mut self) {
         for s in &mut self.sections {
             s.reset();
         }
+    }
+
+    /// The coefficients of the second-order sections in cascade order, each
+    /// `[b0, b1, b2, a1, a2]` of H(z) = (b0 + b1 z⁻¹ + b2 z⁻²)/(1 + a1 z⁻¹ + a2 z⁻²), realised in
+    /// transposed direct form II (y = b0·x + s1; s1 ← b1·x − a1·y + s2; s2 ← b2·x − a2·y).
+    /// Three sections for [`Weighting::Wh`], two for [`Weighting::WhBandLimited`].
+    pub fn coefficients(&self) -> Vec<[f64; 5]> {
+        self.sections[..self.n_sections]
+            .iter()
+            .map(Biquad::coefs)
+            .collect()
+    }
+
+    /// The three sections of a [`Weighting::Wh`] filter (H_h, H_l, H_t).
+    pub(crate) fn wh_sections(&self) -> [[f64; 5]; 3] {
+        debug_assert_eq!(self.n_sections, 3);
+        [
+            self.sections[0].coefs(),
+            self.sections[1].coefs(),
+            self.sections[2].coefs(),
+        ]
     }
 
     /// The weighting this filter realises.

@@ -304,3 +304,84 @@ fn state_is_small_and_sendable() {
     send_sync::<SiteMeter>();
     assert!(std::mem::size_of::<SiteMeter>() <= 512);
 }
+
+/// The 1250 Hz band is the one closest to the anti-alias filter's edge: a 1250 Hz tone must
+/// land in it within 1 % at every rate.
+#[test]
+fn tone_at_1250_hz_lands_in_the_top_band() {
+    for fs in [10_000.0, 20_000.0, 48_000.0] {
+        let mut m = SiteMeter::new(fs, 1.0).unwrap();
+        assert!(m.bin_width_hz().unwrap() <= 0.25);
+        let r = run(&mut m, &sine(fs, 1250.0, 4.0, 13.0), 4096);
+        let b = &r.bands[23];
+        let want = 4.0 / 2f64.sqrt();
+        assert!(
+            (b.rms / want - 1.0).abs() < 0.01,
+            "fs {fs}: 1250 band {} vs {want}",
+            b.rms
+        );
+        let ww = want * analog_magnitude(Weighting::Wh, 1250.0);
+        assert!((b.weighted_rms / ww - 1.0).abs() < 0.01, "fs {fs}");
+        // And little of it anywhere else (Hann leakage into the 1000 Hz band only).
+        let others: f64 = r.bands[..23].iter().map(|b| b.rms * b.rms).sum();
+        assert!(others.sqrt() < 0.01 * want, "fs {fs}: {}", others.sqrt());
+    }
+}
+
+/// Tones above the top band edge (1413 Hz) stay out of the 1250 Hz band: just above the edge
+/// (in the anti-alias filter's passband), and at the frequencies that alias onto 1250 Hz after
+/// decimation (fs_d ∓ 1250, 2·fs_d − 1250), which the filter attenuates by ≥ 70 dB.
+#[test]
+fn tones_above_the_top_band_do_not_leak_into_it() {
+    for fs in [10_000.0, 20_000.0, 48_000.0] {
+        let probe = SiteMeter::new(fs, 1.0).unwrap();
+        let fd = probe.band_sample_rate_hz().unwrap();
+        assert!(fd < fs / 1.9, "fs {fs}: decimated to {fd}");
+        let tones = [
+            (1450.0, 0.01),
+            (1500.0, 0.01),
+            (fd - 1250.0, 1e-3),
+            (fd + 1250.0, 1e-3),
+            (2.0 * fd - 1250.0, 1e-3),
+        ];
+        for (f, tol) in tones.into_iter().filter(|t| t.0 < 0.45 * fs) {
+            let mut m = SiteMeter::new(fs, 1.0).unwrap();
+            let amp = 10.0;
+            let r = run(&mut m, &sine(fs, f, amp, 13.0), 4096);
+            let top = r.bands[23].rms;
+            let total: f64 = r.bands.iter().map(|b| b.rms * b.rms).sum::<f64>().sqrt();
+            let rms = amp / 2f64.sqrt();
+            println!(
+                "fs {fs}: tone {f:.1} Hz → 1250 band {:.2e} of the tone",
+                top / rms
+            );
+            assert!(
+                top < tol * rms,
+                "fs {fs}, tone {f} Hz: 1250 band {top} vs tone {rms}"
+            );
+            assert!(
+                total < tol.max(0.01) * rms,
+                "fs {fs}, tone {f} Hz: bands {total}"
+            );
+        }
+    }
+}
+
+#[test]
+fn band_memory_is_under_1_mb_at_every_rate() {
+    for fs in [
+        2_500.0, 5_000.0, 6_400.0, 7_000.0, 8_000.0, 10_000.0, 12_000.0, 16_000.0, 20_000.0,
+        25_600.0, 44_100.0, 48_000.0, 51_200.0,
+    ] {
+        let m = SiteMeter::new(fs, 1.0).unwrap();
+        let bytes = m.heap_bytes();
+        println!(
+            "fs {fs}: band rate {:.1} Hz, bins {:.3} Hz, {bytes} bytes",
+            m.band_sample_rate_hz().unwrap(),
+            m.bin_width_hz().unwrap()
+        );
+        assert!(m.bin_width_hz().unwrap() <= 0.25);
+        assert!(bytes <= 1_000_000, "fs {fs}: {bytes} bytes");
+        assert_eq!(SiteMeter::without_bands(fs, 1.0).unwrap().heap_bytes(), 0);
+    }
+}

@@ -1,6 +1,6 @@
 //! The hot loops allocate nothing (counted with a global allocator).
 
-use havsim_iso::metrics::SiteMeter;
+use havsim_iso::metrics::{MeterBank, SiteMeter};
 use havsim_iso::{Weighting, WeightingFilter};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -31,6 +31,11 @@ fn process_does_not_allocate() {
     let mut filt = WeightingFilter::new(Weighting::Wh, fs).unwrap();
     let mut with_bands = SiteMeter::new(fs, 1.0).unwrap();
     let mut plain = SiteMeter::without_bands(fs, 1.0).unwrap();
+    let mut bank = MeterBank::new(5, fs, 1.0, true).unwrap();
+    let mut plain_bank = MeterBank::new(12, fs, 1.0, false).unwrap();
+    let planar5: Vec<&[f64]> = vec![&x; 5];
+    let planar12: Vec<&[f64]> = vec![&x; 12];
+    let frames: Vec<f64> = x.iter().flat_map(|&v| [v; 5]).collect();
     // Everything is built; from here on nothing may allocate (several Welch segments pass).
     let before = ALLOCS.load(Ordering::SeqCst);
     for c in y.chunks_mut(1000) {
@@ -40,6 +45,16 @@ fn process_does_not_allocate() {
         with_bands.process(c);
         plain.process(c);
     }
+    for i in (0..x.len()).step_by(1001) {
+        let end = (i + 1001).min(x.len());
+        let b5: [&[f64]; 5] = std::array::from_fn(|c| &planar5[c][i..end]);
+        bank.process(&b5);
+        let b12: [&[f64]; 12] = std::array::from_fn(|c| &planar12[c][i..end]);
+        plain_bank.process(&b12);
+    }
+    for f in frames.chunks(5 * 999) {
+        bank.process_interleaved(f);
+    }
     let after = ALLOCS.load(Ordering::SeqCst);
     assert_eq!(
         after,
@@ -48,4 +63,6 @@ fn process_does_not_allocate() {
         after - before
     );
     assert!(with_bands.finish().bands.len() == 24);
+    assert_eq!(bank.finish()[4].bands.len(), 24);
+    assert_eq!(plain_bank.finish().len(), 12);
 }
