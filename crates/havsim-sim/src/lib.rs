@@ -27,6 +27,8 @@
 //! assert!(fingers[255].is_finite());
 //! ```
 
+#![warn(missing_docs)]
+
 mod expm;
 mod kernels;
 mod modal;

@@ -19,8 +19,9 @@ pub(crate) const LANES: usize = 8;
 pub(crate) struct ModalForm {
     /// (a11, a12, a21, a22) per block.
     pub blocks: Vec<[f64; 4]>,
-    /// (g0r, g0i, g1r, g1i) per block: inputs u[k−1] and u[k].
-    pub inputs: Vec<[f64; 4]>,
+    /// (hr, hi) per block: input u[k−1] of the folded state z′[k] = z[k] − g1·u[k], which
+    /// obeys z′[k] = Λ·z′[k−1] + (g0 + Λ·g1)·u[k−1]; the C·g1·u[k] term moves into `e[0]`.
+    pub inputs: Vec<[f64; 2]>,
     /// Per output row: (cr, ci) per block.
     pub rows: Vec<Vec<[f64; 2]>>,
     /// Per output row: feed-through taps.
@@ -134,17 +135,18 @@ impl ModalForm {
         let g1 = &wi * &plan.gamma1;
         let cw = &plan.c * &w;
         let get = |v: &DVector<f64>, i: usize| if i < used { v[i] } else { 0.0 };
+        let g1v = |i: usize| get(&g1, i);
         let inputs = (0..blocks.len())
             .map(|b| {
+                let [a11, a12, a21, a22] = blocks[b];
+                let (g1r, g1i) = (g1v(2 * b), g1v(2 * b + 1));
                 [
-                    get(&g0, 2 * b),
-                    get(&g0, 2 * b + 1),
-                    get(&g1, 2 * b),
-                    get(&g1, 2 * b + 1),
+                    get(&g0, 2 * b) + a11 * g1r + a12 * g1i,
+                    get(&g0, 2 * b + 1) + a21 * g1r + a22 * g1i,
                 ]
             })
             .collect();
-        let rows = (0..cw.nrows())
+        let rows: Vec<Vec<[f64; 2]>> = (0..cw.nrows())
             .map(|r| {
                 (0..blocks.len())
                     .map(|b| {
@@ -159,7 +161,15 @@ impl ModalForm {
             })
             .collect();
         let e = (0..plan.e.nrows())
-            .map(|r| std::array::from_fn(|m| plan.e[(r, m)]))
+            .map(|r| {
+                let mut e: [f64; FEEDTHROUGH_TAPS] = std::array::from_fn(|m| plan.e[(r, m)]);
+                e[0] += rows[r]
+                    .iter()
+                    .enumerate()
+                    .map(|(b, c)| c[0] * g1v(2 * b) + c[1] * g1v(2 * b + 1))
+                    .sum::<f64>();
+                e
+            })
             .collect();
         Some(ModalForm {
             blocks,
@@ -170,19 +180,15 @@ impl ModalForm {
     }
 }
 
-/// `LANES` 2×2 blocks, structure of arrays, with their state.
-#[derive(Debug, Clone, Default)]
+/// `LANES` 2×2 blocks, structure of arrays.
+#[derive(Debug, Clone, Copy, Default)]
 struct Group {
     a11: [f64; LANES],
     a12: [f64; LANES],
     a21: [f64; LANES],
     a22: [f64; LANES],
-    g0r: [f64; LANES],
-    g0i: [f64; LANES],
-    g1r: [f64; LANES],
-    g1i: [f64; LANES],
-    zr: [f64; LANES],
-    zi: [f64; LANES],
+    hr: [f64; LANES],
+    hi: [f64; LANES],
 }
 
 /// One output row: its model's groups and the folded output coefficients.
@@ -199,6 +205,11 @@ struct Row {
 pub(crate) struct ModalBank {
     groups: Vec<Group>,
     rows: Vec<Row>,
+    /// When every model fits one group (the built-in ones do): the rows of each group.
+    group_rows: Option<Vec<Vec<usize>>>,
+    /// Folded state z′ per group.
+    zr: Vec<[f64; LANES]>,
+    zi: Vec<[f64; LANES]>,
     /// u[k−1], u[k−2].
     u1: f64,
     u2: f64,
@@ -217,9 +228,8 @@ impl ModalBank {
                     let b = gi * LANES + l;
                     if b < f.blocks.len() {
                         let [a11, a12, a21, a22] = f.blocks[b];
-                        let [g0r, g0i, g1r, g1i] = f.inputs[b];
                         (g.a11[l], g.a12[l], g.a21[l], g.a22[l]) = (a11, a12, a21, a22);
-                        (g.g0r[l], g.g0i[l], g.g1r[l], g.g1i[l]) = (g0r, g0i, g1r, g1i);
+                        (g.hr[l], g.hi[l]) = (f.inputs[b][0], f.inputs[b][1]);
                     }
                 }
                 groups.push(g);
@@ -239,9 +249,22 @@ impl ModalBank {
                 });
             }
         }
+        let ng = groups.len();
+        let group_rows = rows.iter().all(|r| r.cr.len() == 1).then(|| {
+            (0..ng)
+                .map(|g| {
+                    (0..rows.len())
+                        .filter(|&r| rows[r].first_group == g)
+                        .collect()
+                })
+                .collect()
+        });
         ModalBank {
             groups,
             rows,
+            group_rows,
+            zr: vec![[0.0; LANES]; ng],
+            zi: vec![[0.0; LANES]; ng],
             u1: 0.0,
             u2: 0.0,
         }
@@ -252,16 +275,21 @@ impl ModalBank {
     }
 
     pub fn reset(&mut self) {
-        for g in &mut self.groups {
-            g.zr = [0.0; LANES];
-            g.zi = [0.0; LANES];
-        }
+        self.zr.iter_mut().for_each(|z| *z = [0.0; LANES]);
+        self.zi.iter_mut().for_each(|z| *z = [0.0; LANES]);
         self.u1 = 0.0;
         self.u2 = 0.0;
     }
 
     /// Planar output: row r of sample k at `output[r·len + k]`.
     pub fn process(&mut self, input: &[f64], output: &mut [f64]) {
+        assert_eq!(
+            output.len(),
+            self.rows.len() * input.len(),
+            "output must hold {} rows × {} samples (planar)",
+            self.rows.len(),
+            input.len()
+        );
         #[cfg(target_arch = "x86_64")]
         {
             if std::arch::is_x86_feature_detected!("avx512f")
@@ -277,61 +305,106 @@ impl ModalBank {
                 return unsafe { self.process_avx2(input, output) };
             }
         }
-        self.process_generic(input, output)
+        self.dispatch(input, output)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx2,fma")]
     unsafe fn process_avx512(&mut self, input: &[f64], output: &mut [f64]) {
-        self.process_generic(input, output)
+        self.dispatch(input, output)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn process_avx2(&mut self, input: &[f64], output: &mut [f64]) {
-        self.process_generic(input, output)
+        self.dispatch(input, output)
     }
 
-    /// The kernel. Every path computes the same operations in the same order (`mul_add` is
-    /// fused everywhere), so results do not depend on the CPU path or on block boundaries.
+    /// Up to four groups (e.g. bare + two gloves = 3): the state and the step coefficients live
+    /// in fixed-size locals the compiler keeps in registers. More: the same arithmetic with the
+    /// state in memory.
     #[inline(always)]
-    fn process_generic(&mut self, input: &[f64], output: &mut [f64]) {
+    fn dispatch(&mut self, input: &[f64], output: &mut [f64]) {
+        if self.group_rows.is_none() {
+            return self.dynamic(input, output);
+        }
+        match self.groups.len() {
+            1 => self.fixed::<1>(input, output),
+            2 => self.fixed::<2>(input, output),
+            3 => self.fixed::<3>(input, output),
+            4 => self.fixed::<4>(input, output),
+            _ => self.dynamic(input, output),
+        }
+    }
+
+    /// One step of one group (the same expression in both kernels, so they agree bit for bit).
+    #[inline(always)]
+    fn step(g: &Group, zr: &mut [f64; LANES], zi: &mut [f64; LANES], u1: f64) {
+        for l in 0..LANES {
+            let (r, i) = (zr[l], zi[l]);
+            zr[l] = g.a11[l].mul_add(r, g.a12[l].mul_add(i, g.hr[l] * u1));
+            zi[l] = g.a21[l].mul_add(r, g.a22[l].mul_add(i, g.hi[l] * u1));
+        }
+    }
+
+    /// One output value (same order of operations in both kernels).
+    #[inline(always)]
+    fn out(row: &Row, zr: &[[f64; LANES]], zi: &[[f64; LANES]], u: f64, u1: f64, u2: f64) -> f64 {
+        let mut acc = [0.0f64; LANES];
+        for ((cr, ci), (zr, zi)) in row.cr.iter().zip(&row.ci).zip(zr.iter().zip(zi)) {
+            for l in 0..LANES {
+                acc[l] = cr[l].mul_add(zr[l], ci[l].mul_add(zi[l], acc[l]));
+            }
+        }
+        let s = ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7]));
+        s + row.e[0].mul_add(u, row.e[1].mul_add(u1, row.e[2] * u2))
+    }
+
+    #[inline(always)]
+    fn fixed<const G: usize>(&mut self, input: &[f64], output: &mut [f64]) {
         let len = input.len();
-        assert_eq!(
-            output.len(),
-            self.rows.len() * len,
-            "output must hold {} rows × {} samples (planar)",
-            self.rows.len(),
-            len
-        );
+        let groups: [Group; G] = std::array::from_fn(|g| self.groups[g]);
+        let group_rows = self.group_rows.as_ref().expect("single-group models");
+        let mut zr: [[f64; LANES]; G] = std::array::from_fn(|g| self.zr[g]);
+        let mut zi: [[f64; LANES]; G] = std::array::from_fn(|g| self.zi[g]);
         let (mut u1, mut u2) = (self.u1, self.u2);
         for (k, &u) in input.iter().enumerate() {
-            for g in self.groups.iter_mut() {
-                for l in 0..LANES {
-                    let (zr, zi) = (g.zr[l], g.zi[l]);
-                    let inr = g.g1r[l].mul_add(u, g.g0r[l] * u1);
-                    let ini = g.g1i[l].mul_add(u, g.g0i[l] * u1);
-                    g.zr[l] = g.a11[l].mul_add(zr, g.a12[l].mul_add(zi, inr));
-                    g.zi[l] = g.a21[l].mul_add(zr, g.a22[l].mul_add(zi, ini));
-                }
+            for g in 0..G {
+                Self::step(&groups[g], &mut zr[g], &mut zi[g], u1);
             }
-            for (r, row) in self.rows.iter().enumerate() {
-                let mut acc = [0.0f64; LANES];
-                for (j, (cr, ci)) in row.cr.iter().zip(&row.ci).enumerate() {
-                    let g = &self.groups[row.first_group + j];
-                    for l in 0..LANES {
-                        acc[l] = cr[l].mul_add(g.zr[l], ci[l].mul_add(g.zi[l], acc[l]));
-                    }
+            for g in 0..G {
+                for &r in &group_rows[g] {
+                    let row = &self.rows[r];
+                    let one_r = std::slice::from_ref(&zr[g]);
+                    let one_i = std::slice::from_ref(&zi[g]);
+                    output[r * len + k] = Self::out(row, one_r, one_i, u, u1, u2);
                 }
-                let s = ((acc[0] + acc[4]) + (acc[2] + acc[6]))
-                    + ((acc[1] + acc[5]) + (acc[3] + acc[7]));
-                let fir = row.e[0].mul_add(u, row.e[1].mul_add(u1, row.e[2] * u2));
-                output[r * len + k] = s + fir;
             }
             u2 = u1;
             u1 = u;
         }
-        self.u1 = u1;
-        self.u2 = u2;
+        self.zr[..G].copy_from_slice(&zr);
+        self.zi[..G].copy_from_slice(&zi);
+        (self.u1, self.u2) = (u1, u2);
+    }
+
+    #[inline(always)]
+    fn dynamic(&mut self, input: &[f64], output: &mut [f64]) {
+        let len = input.len();
+        let (mut u1, mut u2) = (self.u1, self.u2);
+        for (k, &u) in input.iter().enumerate() {
+            for ((g, zr), zi) in self.groups.iter().zip(&mut self.zr).zip(&mut self.zi) {
+                Self::step(g, zr, zi, u1);
+            }
+            for (r, row) in self.rows.iter().enumerate() {
+                let n = row.cr.len();
+                let f = row.first_group;
+                output[r * len + k] =
+                    Self::out(row, &self.zr[f..f + n], &self.zi[f..f + n], u, u1, u2);
+            }
+            u2 = u1;
+            u1 = u;
+        }
+        (self.u1, self.u2) = (u1, u2);
     }
 }

@@ -307,6 +307,26 @@ fn multi_simulator_equals_single_and_streams() {
 }
 
 #[test]
+fn many_models_take_the_general_kernel() {
+    // Five models = five SIMD groups: the general (state in memory) kernel, bit-identical to
+    // the one-model kernels.
+    let names = ["bare", "air-bladder", "gel-filled", "bare", "gel-filled"];
+    let models: Vec<Model> = names.iter().map(|g| model(g)).collect();
+    let sites = [Site::Fingers, Site::Forearm];
+    let spec: Vec<(&Model, &[Site])> = models.iter().map(|m| (m, &sites[..])).collect();
+    let u = noise(300, 5);
+    let mut multi = MultiSimulator::new(&spec, 16_000.0).unwrap();
+    let mut all = vec![0.0; multi.outputs().len() * u.len()];
+    multi.process(&u, &mut all);
+    for (i, m) in models.iter().enumerate() {
+        let mut sim = Simulator::new(m, &sites, 16_000.0, Integrator::Exact).unwrap();
+        let y = run(&mut sim, &u);
+        let r = multi.row(i, Site::Fingers).unwrap();
+        assert_eq!(&all[r * u.len()..(r + 2) * u.len()], &y[..]);
+    }
+}
+
+#[test]
 fn zero_input_gives_zero_output() {
     for integ in [
         Integrator::Exact,
