@@ -1,8 +1,8 @@
 //! The anti-alias low-pass and decimation ahead of the band analysis.
 //!
 //! The one-third-octave bands end at 1413 Hz (upper edge of the 1250 Hz band), so the Welch
-//! spectrum does not need the full sample rate: the raw signal is low-passed by a sixth-order
-//! elliptic filter (three biquads, designed here in closed form: Orfanidis, *Lecture Notes on
+//! spectrum does not need the full sample rate: the raw signal is low-passed by an eighth-order
+//! elliptic filter (four biquads, designed here in closed form: Orfanidis, *Lecture Notes on
 //! Elliptic Filter Design*, 2006, with the Landen-transformation evaluation of the Jacobi
 //! functions) and every D-th sample is kept. D is the largest integer for which the aliases of
 //! everything the filter has not attenuated by [`STOP_DB`] fold above the top band edge.
@@ -19,8 +19,10 @@ pub(crate) const PASS_HZ: f64 = 1450.0;
 pub(crate) const PASS_DB: f64 = 0.05;
 /// Minimum stopband attenuation of the anti-alias filter, dB.
 pub(crate) const STOP_DB: f64 = 70.0;
-/// Filter order (three second-order sections).
-const ORDER: usize = 6;
+/// Filter order (four second-order sections).
+pub(crate) const ORDER: usize = 8;
+/// Number of second-order sections.
+pub(crate) const SECTIONS: usize = ORDER / 2;
 
 /// The anti-alias design for one sample rate.
 #[derive(Debug, Clone)]
@@ -32,8 +34,8 @@ pub(crate) struct Decimation {
     /// Stopband edge of the filter at the full rate, Hz (attenuation ≥ STOP_DB above it).
     #[cfg_attr(not(test), allow(dead_code))]
     pub(crate) stop_hz: f64,
-    /// The three sections (identity sections when factor = 1).
-    pub(crate) sections: [Biquad; 3],
+    /// The sections (identity sections when factor = 1).
+    pub(crate) sections: [Biquad; SECTIONS],
     fs: f64,
 }
 
@@ -52,10 +54,10 @@ impl Decimation {
             ((fs / (stop_hz + BAND_TOP_HZ)).floor() as usize).max(1)
         };
         let sections = if factor == 1 {
-            [Biquad::from_coefs([1.0, 0.0, 0.0, 0.0, 0.0]); 3]
+            [Biquad::from_coefs([1.0, 0.0, 0.0, 0.0, 0.0]); SECTIONS]
         } else {
             let s = design.digital_sections(wp, PASS_DB);
-            [s[0], s[1], s[2]]
+            std::array::from_fn(|i| s[i])
         };
         Self {
             factor,

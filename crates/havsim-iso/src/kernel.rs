@@ -3,12 +3,14 @@
 //! All state is `[f64; W]` arrays and each sample runs the same scalar recipe once per lane, so
 //! the compiler vectorises across channels (two lanes per SSE2 register, four per AVX2
 //! register). [`SiteMeter`](crate::metrics::SiteMeter) runs it with W = 1 and
-//! [`MeterBank`](crate::metrics::MeterBank) with W = 4 or 8, so both do exactly the same
+//! [`MeterBank`](crate::metrics::MeterBank) with W = 4, so both do exactly the same
 //! floating-point operations per channel and give bit-identical results.
 //!
 //! Per lane and sample: the W_h-bl stages (high-pass, low-pass) and the weighting stage (three
 //! transposed-direct-form-II biquads), Σa_w², Σa_bl², the peak |a_w|, the exponential running
-//! mean square and its maximum; with bands also the three anti-alias biquads.
+//! mean square and its maximum; with bands also the four anti-alias biquads.
+
+use crate::antialias::SECTIONS;
 
 /// Partial sums are folded into the totals every FLUSH evaluated samples, counted from the
 /// first evaluated sample, so the sums do not depend on how the signal is split into blocks.
@@ -18,7 +20,7 @@ pub(crate) const FLUSH: u64 = 1024;
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Coefs {
     pub(crate) wh: [[f64; 5]; 3],
-    pub(crate) aa: [[f64; 5]; 3],
+    pub(crate) aa: [[f64; 5]; SECTIONS],
     pub(crate) alpha: f64,
 }
 
@@ -27,8 +29,8 @@ pub(crate) struct Coefs {
 pub(crate) struct Lanes<const W: usize> {
     /// (s1, s2) of H_h, H_l, H_t.
     wh: [[[f64; W]; 2]; 3],
-    /// (s1, s2) of the three anti-alias sections.
-    aa: [[[f64; W]; 2]; 3],
+    /// (s1, s2) of the anti-alias sections.
+    aa: [[[f64; W]; 2]; SECTIONS],
     part_w2: [f64; W],
     part_bl2: [f64; W],
     pub(crate) sum_w2: [f64; W],
@@ -41,7 +43,7 @@ pub(crate) struct Lanes<const W: usize> {
 impl<const W: usize> Lanes<W> {
     const ZERO: Self = Self {
         wh: [[[0.0; W]; 2]; 3],
-        aa: [[[0.0; W]; 2]; 3],
+        aa: [[[0.0; W]; 2]; SECTIONS],
         part_w2: [0.0; W],
         part_bl2: [0.0; W],
         sum_w2: [0.0; W],
@@ -99,7 +101,9 @@ fn run<const W: usize, const EVAL: bool, const BANDS: bool>(
                 let [a, b] = &mut s.aa[1];
                 let v = tick(&c.aa[1], &mut a[l], &mut b[l], v);
                 let [a, b] = &mut s.aa[2];
-                o[l] = tick(&c.aa[2], &mut a[l], &mut b[l], v);
+                let v = tick(&c.aa[2], &mut a[l], &mut b[l], v);
+                let [a, b] = &mut s.aa[3];
+                o[l] = tick(&c.aa[3], &mut a[l], &mut b[l], v);
             }
             if EVAL {
                 let w2 = w * w;
@@ -227,6 +231,67 @@ impl<const W: usize> Core<W> {
                 }
             }
             xs = rest;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::antialias::Decimation;
+    use crate::{Weighting, WeightingFilter};
+
+    /// The runtime-dispatched AVX2 kernel and the baseline one give bit-identical results, and
+    /// so do W = 4 lanes and W = 1 per lane.
+    #[test]
+    fn every_isa_and_width_agrees_bitwise() {
+        let fs = 20_000.0;
+        let dec = Decimation::new(fs);
+        let c = Coefs {
+            wh: WeightingFilter::new(Weighting::Wh, fs)
+                .unwrap()
+                .wh_sections(),
+            aa: std::array::from_fn(|i| dec.sections[i].coefs()),
+            alpha: 1e-3,
+        };
+        let mut s = 88_172_645_463_325_252u64;
+        let xs: Vec<[f64; 4]> = (0..5000)
+            .map(|_| {
+                std::array::from_fn(|_| {
+                    s ^= s << 13;
+                    s ^= s >> 7;
+                    s ^= s << 17;
+                    (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+                })
+            })
+            .collect();
+        let run_with = |isa: Isa| {
+            let mut core = Core::<4>::new(300);
+            let mut out = vec![[0.0; 4]; 256];
+            let mut kept = Vec::new();
+            core.feed::<true>(&c, isa, 6, &xs, &mut out, |o, first| {
+                kept.extend(o.iter().skip(first).step_by(6).copied());
+            });
+            (core.lanes, kept)
+        };
+        let (base, base_kept) = run_with(Isa::Baseline);
+        let (fast, fast_kept) = run_with(Isa::detect());
+        assert_eq!(format!("{base:?}"), format!("{fast:?}"));
+        assert_eq!(base_kept, fast_kept);
+        assert!(!base_kept.is_empty());
+        for l in 0..4 {
+            let one: Vec<[f64; 1]> = xs.iter().map(|x| [x[l]]).collect();
+            let mut core = Core::<1>::new(300);
+            let mut out = vec![[0.0; 1]; 100];
+            let mut kept = Vec::new();
+            core.feed::<true>(&c, Isa::Baseline, 6, &one, &mut out, |o, first| {
+                kept.extend(o.iter().skip(first).step_by(6).map(|v| v[0]));
+            });
+            assert_eq!(core.lanes.sums(0), base.sums(l));
+            assert_eq!(core.lanes.max_ms[0], base.max_ms[l]);
+            assert_eq!(core.lanes.peak[0], base.peak[l]);
+            let lane: Vec<f64> = base_kept.iter().map(|v| v[l]).collect();
+            assert_eq!(kept, lane);
         }
     }
 }

@@ -15,7 +15,7 @@
 //! The first `settle_s` seconds run through the filters (so their transient dies out) but are
 //! left out of every metric.
 
-use crate::antialias::Decimation;
+use crate::antialias::{Decimation, SECTIONS};
 use crate::kernel::{Coefs, Core, Isa};
 use crate::welch::{WelchChannel, WelchPlan, WelchWork};
 use crate::{IsoError, Weighting, WeightingFilter};
@@ -112,6 +112,11 @@ impl SiteMetrics {
 /// frames).
 const CHUNK: usize = 256;
 
+/// Channels per lockstep group of a [`MeterBank`]: one AVX2 register of f64 (two SSE2
+/// registers). Wider groups (8 lanes) ran no faster: the filter states no longer fit in the
+/// 16 vector registers.
+const LANES: usize = 4;
+
 fn check_settle(settle_s: f64) -> Result<(), IsoError> {
     if !settle_s.is_finite() || settle_s < 0.0 {
         return Err(IsoError::SettleTime { settle_s });
@@ -125,12 +130,8 @@ fn coefs(fs: f64, dec: Option<&Decimation>) -> Result<Coefs, IsoError> {
     Ok(Coefs {
         wh: filter.wh_sections(),
         aa: match dec {
-            Some(d) => [
-                d.sections[0].coefs(),
-                d.sections[1].coefs(),
-                d.sections[2].coefs(),
-            ],
-            None => [identity; 3],
+            Some(d) => std::array::from_fn(|i| d.sections[i].coefs()),
+            None => [identity; SECTIONS],
         },
         alpha: 1.0 - (-1.0 / (RUNNING_RMS_TAU_S * fs)).exp(),
     })
@@ -284,11 +285,7 @@ impl SiteMeter {
                     xs,
                     out,
                     |o, first| {
-                        welch.push(
-                            plan,
-                            work,
-                            o.iter().skip(first).step_by(factor).map(|v| v[0]),
-                        );
+                        welch.push_lane(plan, work, o, 0, first, factor);
                     },
                 );
             }
@@ -318,9 +315,18 @@ struct Planar<'a>(&'a [&'a [f64]]);
 impl FrameSource for Planar<'_> {
     #[inline(always)]
     fn fill<const W: usize>(&self, xs: &mut [[f64; W]], first: usize, used: usize, pos: usize) {
-        for (l, src) in self.0[first..first + used].iter().enumerate() {
-            for (d, &v) in xs.iter_mut().zip(&src[pos..]) {
-                d[l] = v;
+        let k = xs.len();
+        if used == W {
+            // Frame by frame: W loads, one W-wide store.
+            let src: [&[f64]; W] = std::array::from_fn(|l| &self.0[first + l][pos..pos + k]);
+            for (n, d) in xs.iter_mut().enumerate() {
+                *d = std::array::from_fn(|l| src[l][n]);
+            }
+        } else {
+            for (l, src) in self.0[first..first + used].iter().enumerate() {
+                for (d, &v) in xs.iter_mut().zip(&src[pos..pos + k]) {
+                    d[l] = v;
+                }
             }
         }
     }
@@ -397,11 +403,7 @@ impl<const W: usize> Group<W> {
                     self.core
                         .feed::<true>(c, isa, factor as u64, xs, &mut self.out, |o, first| {
                             for (l, ch) in chans.iter_mut().enumerate() {
-                                ch.push(
-                                    &b.plan,
-                                    &mut b.work,
-                                    o.iter().skip(first).step_by(factor).map(|v| v[l]),
-                                );
+                                ch.push_lane(&b.plan, &mut b.work, o, l, first, factor);
                             }
                         });
                     pos += k;
@@ -409,12 +411,6 @@ impl<const W: usize> Group<W> {
             }
         }
     }
-}
-
-#[derive(Clone)]
-enum AnyGroup {
-    L4(Box<Group<4>>),
-    L8(Box<Group<8>>),
 }
 
 /// Band analysis of a [`MeterBank`]: one Welch state per channel, shared work buffers.
@@ -428,7 +424,7 @@ struct BankBands {
 
 /// K site meters run in lockstep: the same metrics as K independent [`SiteMeter`]s
 /// (bit-identical: every channel goes through exactly the same floating-point operations), but
-/// with the filter states of 4 or 8 channels in one `[f64; W]` array so that each operation is
+/// with the filter states of 4 channels in one `[f64; 4]` array so that each operation is
 /// a SIMD instruction across channels. AVX2 is used when the CPU has it (detected at run time);
 /// otherwise the baseline build (SSE2 on x86_64: two channels per instruction).
 ///
@@ -458,7 +454,7 @@ pub struct MeterBank {
     fs: f64,
     coefs: Coefs,
     isa: Isa,
-    groups: Vec<AnyGroup>,
+    groups: Vec<Group<LANES>>,
     bands: Option<Box<BankBands>>,
 }
 
@@ -494,23 +490,10 @@ impl MeterBank {
             ));
         }
         let settle = (settle_s * sample_rate_hz).round() as u64;
-        let mut groups = Vec::new();
-        let mut first = 0;
-        while first < channels {
-            let left = channels - first;
-            if left <= 4 {
-                groups.push(AnyGroup::L4(Box::new(Group::new(
-                    first, left, settle, bands,
-                ))));
-                first += left;
-            } else {
-                let used = left.min(8);
-                groups.push(AnyGroup::L8(Box::new(Group::new(
-                    first, used, settle, bands,
-                ))));
-                first += used;
-            }
-        }
+        let groups = (0..channels)
+            .step_by(LANES)
+            .map(|first| Group::new(first, (channels - first).min(LANES), settle, bands))
+            .collect();
         let (coefs, bands) = if bands {
             let dec = Decimation::new(sample_rate_hz);
             let plan = WelchPlan::get(WelchPlan::length_for(dec.rate_hz));
@@ -570,10 +553,7 @@ impl MeterBank {
         let groups: usize = self
             .groups
             .iter()
-            .map(|g| match g {
-                AnyGroup::L4(g) => g.heap_bytes() + std::mem::size_of::<Group<4>>(),
-                AnyGroup::L8(g) => g.heap_bytes() + std::mem::size_of::<Group<8>>(),
-            })
+            .map(|g| g.heap_bytes() + std::mem::size_of::<Group<LANES>>())
             .sum();
         groups
             + self.bands.as_ref().map_or(0, |b| {
@@ -618,10 +598,7 @@ impl MeterBank {
     fn run(&mut self, len: usize, src: &impl FrameSource) {
         let (c, isa) = (&self.coefs, self.isa);
         for g in &mut self.groups {
-            match g {
-                AnyGroup::L4(g) => g.run(len, c, isa, self.bands.as_deref_mut(), src),
-                AnyGroup::L8(g) => g.run(len, c, isa, self.bands.as_deref_mut(), src),
-            }
+            g.run(len, c, isa, self.bands.as_deref_mut(), src);
         }
     }
 
@@ -629,10 +606,7 @@ impl MeterBank {
     pub fn finish(&self) -> Vec<SiteMetrics> {
         let mut out = Vec::with_capacity(self.channels);
         for g in &self.groups {
-            match g {
-                AnyGroup::L4(g) => self.finish_group(g, &mut out),
-                AnyGroup::L8(g) => self.finish_group(g, &mut out),
-            }
+            self.finish_group(g, &mut out);
         }
         out
     }

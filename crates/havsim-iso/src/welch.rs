@@ -21,21 +21,22 @@ pub(crate) struct WelchPlan {
 }
 
 impl WelchPlan {
-    /// The segment length for bins ≤ [`MAX_BIN_WIDTH_HZ`] at `rate_hz`: the smallest even
-    /// 2^a·3^b·5^c at or above rate/0.25 Hz (fast mixed-radix FFTs, no power-of-two padding).
+    /// The segment length for bins ≤ [`MAX_BIN_WIDTH_HZ`] at `rate_hz`: the smallest 2^a,
+    /// 3·2^a or 5·2^a at or above rate/0.25 Hz (lengths rustfft transforms fastest; other
+    /// 5-smooth lengths such as 13 500 take up to twice as long per sample).
     pub(crate) fn length_for(rate_hz: f64) -> usize {
-        let min = (rate_hz / MAX_BIN_WIDTH_HZ).ceil() as usize;
-        (min.max(2)..)
-            .find(|&n| {
-                let mut m = n;
-                for p in [2, 3, 5] {
-                    while m % p == 0 {
-                        m /= p;
-                    }
+        let min = ((rate_hz / MAX_BIN_WIDTH_HZ).ceil() as usize).max(2);
+        [1usize, 3, 5]
+            .iter()
+            .map(|&c| {
+                let mut n = 2 * c;
+                while n < min {
+                    n *= 2;
                 }
-                m == 1 && n % 2 == 0
+                n
             })
-            .expect("5-smooth numbers are unbounded")
+            .min()
+            .expect("three candidates")
     }
 
     /// The shared plan for length `n` (planned on first use, cached for the process).
@@ -107,18 +108,28 @@ impl WelchChannel {
         (self.buf.capacity() + self.acc.capacity()) * 8
     }
 
-    /// Appends samples; every full segment is transformed and the buffer slides by half.
+    /// Appends lane `lane` of `frames[first]`, `frames[first + step]`, …; every full segment
+    /// is transformed and the buffer slides by half.
     #[inline]
-    pub(crate) fn push(
+    pub(crate) fn push_lane<const W: usize>(
         &mut self,
         plan: &WelchPlan,
         work: &mut WelchWork,
-        samples: impl Iterator<Item = f64>,
+        frames: &[[f64; W]],
+        lane: usize,
+        first: usize,
+        step: usize,
     ) {
         let n = plan.n;
-        for v in samples {
-            self.buf[self.filled] = v;
-            self.filled += 1;
+        let mut i = first;
+        while i < frames.len() {
+            let take = (n - self.filled).min((frames.len() - i).div_ceil(step));
+            let dst = &mut self.buf[self.filled..self.filled + take];
+            for (d, f) in dst.iter_mut().zip(frames[i..].iter().step_by(step)) {
+                *d = f[lane];
+            }
+            self.filled += take;
+            i += take * step;
             if self.filled == n {
                 self.segment(plan, work);
                 let half = n / 2;

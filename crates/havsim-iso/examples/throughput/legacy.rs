@@ -3,6 +3,8 @@
 //! scalar filter, Welch spectrum of the full-rate signal (power-of-two FFT, per-meter plan and
 //! window). Same filter coefficients as `WeightingFilter`.
 
+#![allow(dead_code)] // only what the benchmark needs is used
+
 use havsim_iso::metrics::{Band, SiteMetrics, third_octave_bands};
 use havsim_iso::{F1_HZ, Weighting, WeightingFilter, analog_magnitude};
 use realfft::num_complex::Complex;

@@ -5,9 +5,11 @@
 //! CARGO_TARGET_DIR=/work/target-iso cargo run --release -p havsim-iso --example throughput [secs]
 //! ```
 //!
-//! `secs` (default 300) is the simulated signal length per measurement. Each figure is the
-//! best of three runs, in ns per channel-sample (one sample of one site), and the ratio to the
-//! legacy meter with the same band setting.
+//! `secs` (default 300) is the signal length per measurement, fed in 5 rounds that visit every
+//! case in turn (so a burst of load on a shared machine hits all cases alike); the best round
+//! counts. Figures: ns per channel-sample (one sample of one site) and the speed-up over the
+//! legacy meter with the same band setting (for the WeightingFilter: over the legacy meter
+//! without bands). An optional second argument keeps only the cases whose name contains it.
 
 mod legacy;
 
@@ -32,131 +34,151 @@ fn signal(channel: usize) -> Vec<f64> {
         .collect()
 }
 
-/// Best of three: seconds for `blocks` calls of `f`.
-fn best(blocks: usize, mut f: impl FnMut()) -> f64 {
-    (0..3)
-        .map(|_| {
-            let t = Instant::now();
-            for _ in 0..blocks {
-                f();
-            }
-            t.elapsed().as_secs_f64()
-        })
-        .fold(f64::INFINITY, f64::min)
-}
-
-struct Row {
+/// One measured configuration: `run(blocks)` feeds that many blocks (per channel).
+struct Case<'a> {
     name: String,
-    ns: f64,
-    base: Option<f64>,
+    channels: usize,
+    /// Index of the legacy case this one is compared with.
+    base: Option<usize>,
     mem: String,
+    run: Box<dyn FnMut(usize) + 'a>,
+    best: f64,
 }
 
 fn main() {
-    let secs: f64 = std::env::args()
-        .nth(1)
+    let mut args = std::env::args().skip(1);
+    let secs: f64 = args
+        .next()
         .map_or(300.0, |a| a.parse().expect("secs: a number"));
+    let only = args.next();
+    let reps = 5;
     let sigs: Vec<Vec<f64>> = (0..12).map(signal).collect();
+    let planar: Vec<&[f64]> = sigs.iter().map(|s| s.as_slice()).collect();
     let probe = MeterBank::new(4, 20_000.0, 1.0, false).unwrap();
     println!(
-        "signal {secs} s per measurement, best of 3, bank SIMD: {}\n",
+        "signal {secs} s per measurement in {reps} interleaved rounds (best kept), bank SIMD: {}\n",
         probe.simd()
     );
     for fs in [10_000.0, 20_000.0] {
-        let blocks = ((secs * fs) / BLOCK as f64).ceil() as usize;
+        let blocks = ((secs * fs) / BLOCK as f64 / reps as f64).ceil() as usize;
         let n = (blocks * BLOCK) as f64;
-        let mut rows = Vec::new();
+        let mut cases: Vec<Case> = Vec::new();
 
         let mut f = WeightingFilter::new(Weighting::Wh, fs).unwrap();
         let mut buf = sigs[0].clone();
-        let t = best(blocks, || {
-            buf.copy_from_slice(&sigs[0]);
-            f.process(&mut buf);
+        let s0 = &sigs[0];
+        cases.push(Case {
+            name: "WeightingFilter (W_h)".into(),
+            channels: 1,
+            base: Some(1),
+            mem: "72 B".into(),
+            run: Box::new(move |b| {
+                for _ in 0..b {
+                    buf.copy_from_slice(s0);
+                    f.process(&mut buf);
+                }
+                black_box(&buf);
+            }),
+            best: f64::INFINITY,
         });
-        black_box(&buf);
-        let filter_ns = t / n * 1e9;
-
-        let mut legacy_ns = [0.0; 2];
-        for (i, bands) in [false, true].into_iter().enumerate() {
+        for bands in [false, true] {
             let mut m = if bands {
                 LegacySiteMeter::new(fs, 1.0)
             } else {
                 LegacySiteMeter::without_bands(fs, 1.0)
             };
-            let t = best(blocks, || m.process(&sigs[0]));
-            black_box(m.finish());
-            legacy_ns[i] = t / n * 1e9;
-            rows.push(Row {
-                name: format!(
-                    "legacy SiteMeter, {}",
-                    if bands { "bands" } else { "no bands" }
-                ),
-                ns: legacy_ns[i],
-                base: Some(legacy_ns[i]),
+            cases.push(Case {
+                name: format!("legacy SiteMeter, {}", label(bands)),
+                channels: 1,
+                base: None,
                 mem: kb(m.heap_bytes()),
+                run: Box::new(move |b| {
+                    for _ in 0..b {
+                        m.process(s0);
+                    }
+                    black_box(&m);
+                }),
+                best: f64::INFINITY,
             });
         }
-        rows.insert(
-            0,
-            Row {
-                name: "WeightingFilter (W_h)".into(),
-                ns: filter_ns,
-                base: Some(legacy_ns[0]),
-                mem: "72 B".into(),
-            },
-        );
-        for (i, bands) in [false, true].into_iter().enumerate() {
+        for bands in [false, true] {
             let mut m = if bands {
                 SiteMeter::new(fs, 1.0).unwrap()
             } else {
                 SiteMeter::without_bands(fs, 1.0).unwrap()
             };
-            let t = best(blocks, || m.process(&sigs[0]));
-            black_box(m.finish());
-            rows.push(Row {
-                name: format!("SiteMeter, {}", if bands { "bands" } else { "no bands" }),
-                ns: t / n * 1e9,
-                base: Some(legacy_ns[i]),
+            cases.push(Case {
+                name: format!("SiteMeter, {}", label(bands)),
+                channels: 1,
+                base: Some(1 + bands as usize),
                 mem: kb(m.heap_bytes()),
+                run: Box::new(move |b| {
+                    for _ in 0..b {
+                        m.process(s0);
+                    }
+                    black_box(&m);
+                }),
+                best: f64::INFINITY,
             });
         }
         for k in [4usize, 12] {
-            for (i, bands) in [false, true].into_iter().enumerate() {
+            for bands in [false, true] {
                 let mut bank = MeterBank::new(k, fs, 1.0, bands).unwrap();
-                let planar: Vec<&[f64]> = sigs[..k].iter().map(|s| s.as_slice()).collect();
-                let t = best(blocks, || bank.process(&planar));
-                black_box(bank.finish());
-                rows.push(Row {
-                    name: format!(
-                        "MeterBank K = {k}, {}",
-                        if bands { "bands" } else { "no bands" }
-                    ),
-                    ns: t / (n * k as f64) * 1e9,
-                    base: Some(legacy_ns[i]),
+                let input = &planar[..k];
+                cases.push(Case {
+                    name: format!("MeterBank K = {k}, {}", label(bands)),
+                    channels: k,
+                    base: Some(1 + bands as usize),
                     mem: format!("{} per channel", kb(bank.heap_bytes() / k)),
+                    run: Box::new(move |b| {
+                        for _ in 0..b {
+                            bank.process(input);
+                        }
+                        black_box(&bank);
+                    }),
+                    best: f64::INFINITY,
                 });
             }
         }
+        if let Some(o) = &only {
+            cases.retain(|c| c.name.contains(o.as_str()));
+        }
+        for _ in 0..reps {
+            for c in &mut cases {
+                let t = Instant::now();
+                (c.run)(blocks);
+                c.best = c.best.min(t.elapsed().as_secs_f64());
+            }
+        }
+        let ns: Vec<f64> = cases
+            .iter()
+            .map(|c| c.best / (n * c.channels as f64) * 1e9)
+            .collect();
         println!("fs = {fs} Hz");
         println!(
-            "| {:34} | {:>10} | {:>10} | {:>12} | {:>20} |",
+            "| {:34} | {:>10} | {:>10} | {:>10} | {:>20} |",
             "stage", "ns/ch-smp", "M ch-smp/s", "× legacy", "memory"
         );
-        for r in &rows {
-            let ratio = r
-                .base
-                .map_or(String::from("-"), |b| format!("{:.2}", b / r.ns));
+        for (c, &t) in cases.iter().zip(&ns) {
+            let ratio = match c.base {
+                Some(b) if only.is_none() => format!("{:.2}", ns[b] / t),
+                _ => "1".into(),
+            };
             println!(
-                "| {:34} | {:10.2} | {:10.1} | {:>12} | {:>20} |",
-                r.name,
-                r.ns,
-                1e3 / r.ns,
+                "| {:34} | {:10.2} | {:10.1} | {:>10} | {:>20} |",
+                c.name,
+                t,
+                1e3 / t,
                 ratio,
-                r.mem
+                c.mem
             );
         }
         println!();
     }
+}
+
+fn label(bands: bool) -> &'static str {
+    if bands { "bands" } else { "no bands" }
 }
 
 fn kb(bytes: usize) -> String {
