@@ -80,7 +80,7 @@ pub fn log_log_panels(title: &str, x_desc: &str, y_desc: &str, panels: &[Panel])
                 .configure_mesh()
                 .x_desc(x_desc)
                 .y_desc(y_desc)
-                .y_label_formatter(&|v| format!("{v:.3}"))
+                .y_label_formatter(&|v| crate::output::sig(*v, 2))
                 .draw()
                 .map_err(err)?;
             for (i, s) in panel.series.iter().enumerate() {

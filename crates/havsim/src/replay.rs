@@ -2,15 +2,15 @@
 //! handle and at each body site accumulate the ISO 5349 metrics.
 //!
 //! Per block of frames: the drive axis (z_h) feeds each model's discretised simulator; the
-//! simulator writes the site accelerations, one contiguous slice per site; a [`SiteMeter`] per
-//! site weights and accumulates them. Nothing grows with the signal's length. Models run in
-//! parallel (rayon) block by block when there are several.
+//! simulator writes the site accelerations, one contiguous slice per site; a SIMD bank of W_h
+//! meters ([`MeterBank`]) weights and accumulates the handle and every site. Nothing grows with
+//! the signal's length. With `parallel`, reading and simulating run on one core while the
+//! metering of the previous block runs on another.
 
-use havsim_iso::metrics::{SiteMeter, SiteMetrics};
+use havsim_iso::metrics::{MeterBank, SiteMeter, SiteMetrics};
 use havsim_model::{Model, Site};
 use havsim_signal::SignalSource;
-use havsim_sim::{Integrator, Simulator};
-use rayon::prelude::*;
+use havsim_sim::{Integrator, MultiSimulator, Simulator};
 use serde::Serialize;
 
 use crate::JobError;
@@ -31,7 +31,8 @@ pub struct ReplayOptions {
     pub bands: bool,
     /// Daily exposure duration, h: when set, A(8) is reported at every site.
     pub daily_hours: Option<f64>,
-    /// Run the models of one block in parallel.
+    /// Read and simulate on one thread while another meters (two cores); results are
+    /// identical either way.
     pub parallel: bool,
 }
 
@@ -143,24 +144,97 @@ pub struct ReplayResult {
 /// The statement every transmitted value carries.
 pub const MODEL_ESTIMATE_NOTE: &str = "Values at the fingers, palm and forearm are model estimates of transmitted vibration (single z_h axis); ISO 5349 gives no credit for gloves, and the A(8) for compliance is the handle's.";
 
-struct Lane {
-    name: String,
-    sites: Vec<Site>,
-    sim: Simulator,
-    meters: Vec<SiteMeter>,
-    y: Vec<f64>,
+/// The discretised models of a replay: one fused kernel for exact stepping, or one simulator
+/// per model (the dense and Dopri5 references). Either writes the same planar rows.
+enum Engine {
+    Fused(MultiSimulator),
+    Each(Vec<(Simulator, usize)>),
 }
 
-impl Lane {
-    fn process(&mut self, u: &[f64]) {
-        let n = u.len();
-        let y = &mut self.y[..n * self.sites.len()];
-        self.sim.process(u, y);
-        for (s, meter) in self.meters.iter_mut().enumerate() {
-            meter.process(&y[s * n..(s + 1) * n]);
+impl Engine {
+    fn process(&mut self, u: &[f64], y: &mut [f64]) {
+        match self {
+            Engine::Fused(m) => m.process(u, y),
+            Engine::Each(sims) => {
+                let mut at = 0;
+                for (sim, rows) in sims {
+                    let len = *rows * u.len();
+                    sim.process(u, &mut y[at..at + len]);
+                    at += len;
+                }
+            }
         }
     }
 }
+
+/// One block in flight between the two stages: the drive axis, the other two axes (when three
+/// are present) and the simulated site rows, all planar.
+struct Block {
+    n: usize,
+    u: Vec<f64>,
+    axes: Vec<f64>,
+    y: Vec<f64>,
+}
+
+/// Stage 1: read a block and simulate it. Returns false at the end of the signal.
+struct Producer<'a> {
+    source: &'a mut dyn SignalSource,
+    engine: Option<Engine>,
+    frames: Vec<f64>,
+    ch: usize,
+    drive: usize,
+    other_axes: Vec<usize>,
+}
+
+impl Producer<'_> {
+    fn fill(&mut self, b: &mut Block) -> Result<bool, JobError> {
+        let n = self.source.read_frames(&mut self.frames)?;
+        b.n = n;
+        if n == 0 {
+            return Ok(false);
+        }
+        let ch = self.ch;
+        for (k, v) in b.u[..n].iter_mut().enumerate() {
+            *v = self.frames[k * ch + self.drive];
+        }
+        for (a, &c) in self.other_axes.iter().enumerate() {
+            for (k, v) in b.axes[a * n..(a + 1) * n].iter_mut().enumerate() {
+                *v = self.frames[k * ch + c];
+            }
+        }
+        if let Some(engine) = &mut self.engine {
+            let rows = b.y.len() / BLOCK_FRAMES;
+            engine.process(&b.u[..n], &mut b.y[..rows * n]);
+        }
+        Ok(true)
+    }
+}
+
+/// Stage 2: W_h meters on the handle (channel 0) and every simulated row, one SIMD bank, and
+/// plain meters on the two other handle axes.
+struct Consumer {
+    bank: MeterBank,
+    axis_meters: Vec<SiteMeter>,
+}
+
+impl Consumer {
+    fn take(&mut self, b: &Block) {
+        let n = b.n;
+        let rows = b.y.len() / BLOCK_FRAMES;
+        let mut inputs: [&[f64]; 64] = [&[]; 64];
+        inputs[0] = &b.u[..n];
+        for r in 0..rows {
+            inputs[1 + r] = &b.y[r * n..(r + 1) * n];
+        }
+        self.bank.process(&inputs[..1 + rows]);
+        for (a, m) in self.axis_meters.iter_mut().enumerate() {
+            m.process(&b.axes[a * n..(a + 1) * n]);
+        }
+    }
+}
+
+/// Most rows one replay can meter (models × sites); 63 is 21 gloves at three sites.
+pub const MAX_ROWS: usize = 63;
 
 fn meter(fs: f64, settle: f64, bands: bool) -> Result<SiteMeter, JobError> {
     Ok(if bands {
@@ -186,39 +260,62 @@ pub fn replay(
         )));
     }
     let mut warnings: Vec<String> = info.warnings.iter().map(|w| w.to_string()).collect();
+    let push_warning = |w: String, warnings: &mut Vec<String>| {
+        if !warnings.contains(&w) {
+            warnings.push(w);
+        }
+    };
 
-    let mut lanes = Vec::with_capacity(models.len());
-    for m in models {
-        let sites: Vec<Site> = opts
-            .sites
-            .iter()
-            .copied()
-            .filter(|s| m.coordinate_of(*s).is_some())
-            .collect();
-        if sites.is_empty() {
-            continue; // e.g. the glove surfaces asked of the bare hand
-        }
-        let sim = Simulator::new(m, &sites, fs, opts.integrator)?;
-        for w in sim.warnings() {
-            if !warnings.contains(w) {
-                warnings.push(w.clone());
-            }
-        }
-        let meters = sites
-            .iter()
-            .map(|_| meter(fs, opts.settle_s, opts.bands))
-            .collect::<Result<Vec<_>, _>>()?;
-        lanes.push(Lane {
-            name: m.name.clone(),
-            y: vec![0.0; BLOCK_FRAMES * sites.len()],
-            sites,
-            sim,
-            meters,
-        });
+    // (model index, site) of every simulated row, in output order.
+    let plans: Vec<(usize, Vec<Site>)> = models
+        .iter()
+        .enumerate()
+        .map(|(i, m)| {
+            (
+                i,
+                opts.sites
+                    .iter()
+                    .copied()
+                    .filter(|s| m.coordinate_of(*s).is_some())
+                    .collect::<Vec<_>>(),
+            )
+        })
+        .filter(|(_, s)| !s.is_empty()) // e.g. the glove surfaces asked of the bare hand
+        .collect();
+    let rows: Vec<(usize, Site)> = plans
+        .iter()
+        .flat_map(|(i, s)| s.iter().map(move |&site| (*i, site)))
+        .collect();
+    if rows.len() > MAX_ROWS {
+        return Err(JobError::Invalid(format!(
+            "{} model x site rows in one replay; at most {MAX_ROWS}: run fewer gloves or sites at a time",
+            rows.len()
+        )));
     }
+    let engine = if rows.is_empty() {
+        None
+    } else if opts.integrator == Integrator::Exact {
+        let spec: Vec<(&Model, &[Site])> = plans
+            .iter()
+            .map(|(i, s)| (&models[*i], s.as_slice()))
+            .collect();
+        let m = MultiSimulator::new(&spec, fs)?;
+        for w in m.warnings() {
+            push_warning(w.clone(), &mut warnings);
+        }
+        Some(Engine::Fused(m))
+    } else {
+        let mut sims = Vec::with_capacity(plans.len());
+        for (i, s) in &plans {
+            let sim = Simulator::new(&models[*i], s, fs, opts.integrator)?;
+            for w in sim.warnings() {
+                push_warning(w.clone(), &mut warnings);
+            }
+            sims.push((sim, s.len()));
+        }
+        Some(Engine::Each(sims))
+    };
 
-    // Handle meters: the drive axis (with bands), and the other two axes when there are three.
-    let mut drive_meter = meter(fs, opts.settle_s, opts.bands)?;
     let other_axes: Vec<usize> = info
         .axes
         .map(|a| {
@@ -228,47 +325,81 @@ pub fn replay(
                 .collect()
         })
         .unwrap_or_default();
-    let mut axis_meters = other_axes
-        .iter()
-        .map(|_| meter(fs, opts.settle_s, false))
-        .collect::<Result<Vec<_>, _>>()?;
+    let mut consumer = Consumer {
+        bank: MeterBank::new(1 + rows.len(), fs, opts.settle_s, opts.bands)?,
+        axis_meters: other_axes
+            .iter()
+            .map(|_| meter(fs, opts.settle_s, false))
+            .collect::<Result<Vec<_>, _>>()?,
+    };
+    let new_block = || Block {
+        n: 0,
+        u: vec![0.0; BLOCK_FRAMES],
+        axes: vec![0.0; BLOCK_FRAMES * other_axes.len()],
+        y: vec![0.0; BLOCK_FRAMES * rows.len()],
+    };
+    let mut producer = Producer {
+        source,
+        engine,
+        frames: vec![0.0; BLOCK_FRAMES * ch],
+        ch,
+        drive: info.drive_channel,
+        other_axes: other_axes.clone(),
+    };
 
-    let mut frames = vec![0.0; BLOCK_FRAMES * ch];
-    let mut u = vec![0.0; BLOCK_FRAMES];
-    let mut axis_buf = vec![0.0; BLOCK_FRAMES];
-    loop {
-        let n = source.read_frames(&mut frames)?;
-        if n == 0 {
-            break;
-        }
-        for (k, v) in u[..n].iter_mut().enumerate() {
-            *v = frames[k * ch + info.drive_channel];
-        }
-        drive_meter.process(&u[..n]);
-        for (m, &c) in axis_meters.iter_mut().zip(&other_axes) {
-            for (k, v) in axis_buf[..n].iter_mut().enumerate() {
-                *v = frames[k * ch + c];
+    let consumer = if opts.parallel {
+        // Two stages on two cores: reading and simulating block k+1 while block k is metered.
+        // Blocks circulate between the stages, so nothing is allocated per block.
+        std::thread::scope(|scope| -> Result<Consumer, JobError> {
+            let (full_tx, full_rx) = std::sync::mpsc::sync_channel::<Block>(2);
+            let (empty_tx, empty_rx) = std::sync::mpsc::sync_channel::<Block>(3);
+            for _ in 0..3 {
+                let _ = empty_tx.send(new_block());
             }
-            m.process(&axis_buf[..n]);
-        }
-        let u = &u[..n];
-        if opts.parallel && lanes.len() > 1 {
-            lanes.par_iter_mut().for_each(|lane| lane.process(u));
-        } else {
-            for lane in &mut lanes {
-                lane.process(u);
+            let metering = scope.spawn(move || {
+                for b in full_rx {
+                    consumer.take(&b);
+                    if empty_tx.send(b).is_err() {
+                        break;
+                    }
+                }
+                consumer
+            });
+            let mut result = Ok(());
+            for mut b in empty_rx.iter() {
+                match producer.fill(&mut b) {
+                    Ok(true) => {
+                        if full_tx.send(b).is_err() {
+                            break;
+                        }
+                    }
+                    Ok(false) => break,
+                    Err(e) => {
+                        result = Err(e);
+                        break;
+                    }
+                }
             }
+            drop(full_tx);
+            let consumer = metering
+                .join()
+                .map_err(|_| JobError::Invalid("the metering thread failed".into()))?;
+            result.map(|_| consumer)
+        })?
+    } else {
+        let mut b = new_block();
+        while producer.fill(&mut b)? {
+            consumer.take(&b);
         }
-    }
-    let report = source.finish();
+        consumer
+    };
+    let report = producer.source.finish();
     for w in &report.warnings {
-        let w = w.to_string();
-        if !warnings.contains(&w) {
-            warnings.push(w);
-        }
+        push_warning(w.to_string(), &mut warnings);
     }
 
-    let handle = drive_meter.finish();
+    let metrics = consumer.bank.finish();
+    let handle = &metrics[0];
     if handle.samples == 0 {
         return Err(JobError::Invalid(format!(
             "{}: nothing left to evaluate: the signal lasts {:.3} s and --settle drops {} s",
@@ -285,11 +416,9 @@ pub fn replay(
             let mut values = Vec::with_capacity(3);
             let mut sum2 = 0.0_f64;
             for &c in &a {
-                let a_hw = if c == info.drive_channel {
-                    handle.a_w_rms
-                } else {
-                    let i = other_axes.iter().position(|&o| o == c).unwrap_or(0);
-                    axis_meters[i].finish().a_w_rms
+                let a_hw = match other_axes.iter().position(|&o| o == c) {
+                    Some(i) => consumer.axis_meters[i].finish().a_w_rms,
+                    None => handle.a_w_rms,
                 };
                 sum2 += a_hw * a_hw;
                 values.push(AxisValue {
@@ -333,38 +462,46 @@ pub fn replay(
         opts.daily_hours
             .map(|h| havsim_iso::exposure::partial_exposure(a, h))
     };
+    let bare = models.iter().position(|m| m.name == "bare");
+    let bare_at = |site: Site| {
+        rows.iter()
+            .position(|&(m, s)| Some(m) == bare && s == site)
+            .map(|r| metrics[1 + r].a_w_rms)
+    };
     let mut results = Vec::new();
-    let bare: Vec<(Site, f64)> = lanes
-        .iter()
-        .find(|l| l.name == "bare")
-        .map(|l| {
-            l.sites
-                .iter()
-                .zip(&l.meters)
-                .map(|(s, m)| (*s, m.finish().a_w_rms))
-                .collect()
-        })
-        .unwrap_or_default();
-    let handle_row =
-        |glove: &str| site_row(glove, "handle", &handle, handle.a_w_rms, None, a8(a_hv));
-    if lanes.is_empty() {
-        results.push(handle_row("-"));
+    if plans.is_empty() {
+        results.push(site_row(
+            "-",
+            "handle",
+            handle,
+            handle.a_w_rms,
+            None,
+            a8(a_hv),
+        ));
     }
-    for lane in &lanes {
-        results.push(handle_row(&lane.name));
-        for (site, meter) in lane.sites.iter().zip(&lane.meters) {
-            let m = meter.finish();
-            let change = bare
-                .iter()
-                .find(|(s, _)| s == site)
-                .map(|(_, b)| 100.0 * (m.a_w_rms / b - 1.0));
+    for (i, _) in &plans {
+        let name = &models[*i].name;
+        results.push(site_row(
+            name,
+            "handle",
+            handle,
+            handle.a_w_rms,
+            None,
+            a8(a_hv),
+        ));
+        for (r, &(m, site)) in rows.iter().enumerate() {
+            if m != *i {
+                continue;
+            }
+            let mm = &metrics[1 + r];
+            let change = bare_at(site).map(|b| 100.0 * (mm.a_w_rms / b - 1.0));
             results.push(site_row(
-                &lane.name,
+                name,
                 site.as_str(),
-                &m,
+                mm,
                 handle.a_w_rms,
                 change,
-                a8(m.a_w_rms),
+                a8(mm.a_w_rms),
             ));
         }
     }
