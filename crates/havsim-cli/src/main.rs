@@ -13,7 +13,7 @@ use clap::{Parser, Subcommand};
 /// Transmitted values at the fingers, palm and forearm are model estimates for research and glove
 /// selection; the A(8) for compliance is always the handle's.
 #[derive(Parser)]
-#[command(name = "havsim", version, about, long_about = None, propagate_version = true)]
+#[command(name = "havsim", version, propagate_version = true)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
