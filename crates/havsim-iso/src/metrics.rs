@@ -10,7 +10,11 @@
 //!   with τ = 1 s (ISO 8041-1 / ISO 2631-1 eq. 3);
 //! - the weighted peak and crest factor;
 //! - the one-third-octave band r.m.s. 6.3–1250 Hz (unweighted and W_h-weighted), from a
-//!   Welch-averaged power spectrum (Hann window, 50 % overlap, bins ≤ 0.25 Hz).
+//!   Welch-averaged power spectrum (Hann window, 50 % overlap, bins ≤ 0.25 Hz) of the signal
+//!   low-passed by an elliptic anti-alias filter and decimated to ≈ 3.3–4 kHz.
+//!
+//! [`MeterBank`] runs several sites in lockstep (SIMD across channels) with bit-identical
+//! results.
 //!
 //! The first `settle_s` seconds run through the filters (so their transient dies out) but are
 //! left out of every metric.
