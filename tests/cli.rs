@@ -503,3 +503,36 @@ fn workshop_scenario_runs() {
     assert!(v["failures"].as_array().unwrap().is_empty());
     assert!(dir.path().join("report.md").exists());
 }
+
+#[test]
+fn replay_bands_in_json() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let out = ok(&[
+        "replay",
+        root.join("signals/grinder.wav").to_str().unwrap(),
+        "--glove",
+        "bare",
+        "--bands",
+        "--format",
+        "json",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for row in v["results"].as_array().unwrap() {
+        let bands = row["bands"].as_array().unwrap();
+        assert_eq!(bands.len(), 24, "6.3 to 1250 Hz");
+        assert_eq!(bands[0]["nominal_hz"], 6.3);
+        // the grinder's 150 Hz imbalance line dominates the 160 Hz band at the handle
+        if row["site"] == "handle" {
+            let top = bands
+                .iter()
+                .max_by(|a, b| {
+                    a["rms"]
+                        .as_f64()
+                        .unwrap()
+                        .total_cmp(&b["rms"].as_f64().unwrap())
+                })
+                .unwrap();
+            assert_eq!(top["nominal_hz"], 160.0, "{top}");
+        }
+    }
+}

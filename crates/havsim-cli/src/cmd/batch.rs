@@ -25,6 +25,9 @@ pub struct Args {
     /// Folder for the results, plots and report.md (default: the scenario's `out`, if any).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
+    /// Override the scenario's integrator: exact or dopri5.
+    #[arg(long, value_parser = super::parse_integrator)]
+    integrator: Option<havsim_sim::Integrator>,
     /// Output format on stdout.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
@@ -321,7 +324,10 @@ fn write_outputs(dir: &Path, r: &BatchResult, models: &[Model]) -> Result<Vec<Pa
 }
 
 pub fn run(a: Args) -> Result<ExitCode> {
-    let scenario = Scenario::from_path(&a.scenario)?;
+    let mut scenario = Scenario::from_path(&a.scenario)?;
+    if let Some(i) = a.integrator {
+        scenario.integrator = i;
+    }
     let models = havsim::models::load_models(None, &scenario.gloves)?;
     let total = scenario.tools.len() * models.len();
     let bar = if std::io::stderr().is_terminal() {

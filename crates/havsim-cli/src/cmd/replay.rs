@@ -37,6 +37,10 @@ pub struct Args {
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
+    /// Also compute the one-third-octave band r.m.s. (6.3–1250 Hz) at every site: in the JSON,
+    /// and as a second table.
+    #[arg(long)]
+    bands: bool,
     /// Also plot the one-third-octave spectra at each site, one line per glove, to this SVG.
     #[arg(long, value_name = "FILE.svg")]
     plot: Option<PathBuf>,
@@ -55,7 +59,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         sites,
         settle_s: a.settle,
         integrator: a.integrator,
-        bands: a.plot.is_some(),
+        bands: a.bands || a.plot.is_some(),
         daily_hours: a.daily_hours,
         parallel: true,
     };
@@ -70,7 +74,14 @@ pub fn run(a: Args) -> Result<ExitCode> {
         output::write_atomic(path, svg.as_bytes())?;
         eprintln!("havsim: wrote {}", path.display());
     }
-    output::print(&render(&r, a.format)?)?;
+    let mut text = render(&r, a.format)?;
+    if a.bands && matches!(a.format, Format::Table | Format::Markdown) {
+        text.push_str(&format!(
+            "\nOne-third-octave bands\n{}",
+            band_table(&r).render(a.format)
+        ));
+    }
+    output::print(&text)?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -103,6 +114,29 @@ pub fn spectra_plot(r: &ReplayResult, title: &str) -> Result<String> {
         "r.m.s. (m/s^2)",
         &panels,
     )
+}
+
+/// Band r.m.s. per glove and site, one row per band.
+fn band_table(r: &ReplayResult) -> Table {
+    let mut t = Table::new(&[
+        ("glove", ""),
+        ("site", ""),
+        ("band_hz", "Hz"),
+        ("rms", "m/s2"),
+        ("weighted_rms", "m/s2"),
+    ]);
+    for row in &r.results {
+        for b in &row.bands {
+            t.push(vec![
+                row.glove.clone(),
+                row.site.clone(),
+                sig(b.nominal_hz, 3),
+                sig(b.rms, 4),
+                sig(b.weighted_rms, 4),
+            ]);
+        }
+    }
+    t
 }
 
 /// Table, CSV, Markdown or JSON of a replay.
