@@ -44,20 +44,24 @@ impl Table {
         self.rows.push(row);
     }
 
-    /// Aligned columns: text left, numbers right; units in brackets under the names.
-    pub fn render_text(&self) -> String {
-        let head: Vec<String> = self
-            .columns
+    /// Column names with their units in `open`…`close`, where they have one.
+    fn headers(&self, open: char, close: char) -> Vec<String> {
+        self.columns
             .iter()
             .zip(self.units.iter().chain(std::iter::repeat(&String::new())))
             .map(|(c, u)| {
                 if u.is_empty() {
                     c.clone()
                 } else {
-                    format!("{c} [{u}]")
+                    format!("{c} {open}{u}{close}")
                 }
             })
-            .collect();
+            .collect()
+    }
+
+    /// Aligned columns: text left, numbers right; units in brackets after the names.
+    pub fn render_text(&self) -> String {
+        let head = self.headers('[', ']');
         let n = head.len();
         let mut width: Vec<usize> = head.iter().map(|h| h.chars().count()).collect();
         for r in &self.rows {
@@ -125,18 +129,7 @@ impl Table {
 
     /// A Markdown pipe table, units in the header.
     pub fn render_markdown(&self) -> String {
-        let head: Vec<String> = self
-            .columns
-            .iter()
-            .zip(self.units.iter().chain(std::iter::repeat(&String::new())))
-            .map(|(c, u)| {
-                if u.is_empty() {
-                    c.clone()
-                } else {
-                    format!("{c} ({u})")
-                }
-            })
-            .collect();
+        let head = self.headers('(', ')');
         let mut out = format!(
             "| {} |\n|{}|\n",
             head.join(" | "),

@@ -28,8 +28,8 @@ pub fn log_sweep(fmin_hz: f64, fmax_hz: f64, points: usize) -> Result<Vec<f64>, 
             "--fmax ({fmax_hz} Hz) must be above --fmin ({fmin_hz} Hz)"
         ));
     }
-    if points < 2 {
-        return Err("--points must be at least 2".to_string());
+    if !(2..=100_000).contains(&points) {
+        return Err(format!("--points must be from 2 to 100000, not {points}"));
     }
     let ratio = (fmax_hz / fmin_hz).ln();
     Ok((0..points)

@@ -215,31 +215,9 @@ fn write_outputs(dir: &Path, r: &BatchResult, models: &[Model]) -> Result<Vec<Pa
         havsim_model::Site::Forearm,
     ];
     let pts = transmissibility(models, &sites, &freqs);
-    let panels: Vec<Panel> = sites
-        .iter()
-        .map(|s| Panel {
-            title: s.to_string(),
-            series: models
-                .iter()
-                .map(|m| Series {
-                    name: m.name.clone(),
-                    points: pts
-                        .iter()
-                        .filter(|p| p.glove == m.name && p.site == s.as_str())
-                        .map(|p| (p.freq_hz, p.magnitude))
-                        .collect(),
-                })
-                .collect(),
-        })
-        .collect();
     put(
         "transmissibility.svg",
-        &log_log_panels(
-            "Transmissibility |a_site / a_handle| (model estimate)",
-            "frequency (Hz)",
-            "transmissibility",
-            &panels,
-        )?,
+        &super::transmissibility::fig4_svg(models, &sites, &pts)?,
     )?;
 
     let mut md = render(r, Format::Markdown)?;

@@ -4,8 +4,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Result, bail};
-use havsim::response::{default_sweep, log_sweep, transmissibility};
-use havsim_model::Site;
+use havsim::response::{TransmissibilityPoint, default_sweep, log_sweep, transmissibility};
+use havsim_model::{Model, Site};
 
 use super::ModelArgs;
 use crate::output::{self, Format, Table, sig};
@@ -66,6 +66,38 @@ pub(crate) fn parse_sites(list: &[String], default: &[Site]) -> Result<Vec<Site>
         .collect()
 }
 
+/// The seed paper's Fig. 4: one log-log panel per site, one line per glove.
+pub fn fig4_svg(
+    models: &[Model],
+    sites: &[Site],
+    rows: &[TransmissibilityPoint],
+) -> Result<String> {
+    let panels: Vec<Panel> = sites
+        .iter()
+        .map(|s| Panel {
+            title: s.to_string(),
+            series: models
+                .iter()
+                .filter(|m| m.coordinate_of(*s).is_some())
+                .map(|m| Series {
+                    name: m.name.clone(),
+                    points: rows
+                        .iter()
+                        .filter(|r| r.glove == m.name && r.site == s.as_str())
+                        .map(|r| (r.freq_hz, r.magnitude))
+                        .collect(),
+                })
+                .collect(),
+        })
+        .collect();
+    log_log_panels(
+        "Transmissibility |a_site / a_handle| (model estimate)",
+        "frequency (Hz)",
+        "transmissibility",
+        &panels,
+    )
+}
+
 pub fn run(a: Args) -> Result<ExitCode> {
     let models = a.models.load()?;
     let sites = parse_sites(&a.sites, &[Site::Fingers, Site::Palm, Site::Forearm])?;
@@ -79,30 +111,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     };
     let rows = transmissibility(&models, &sites, &freqs);
     if let Some(path) = &a.plot {
-        let panels: Vec<Panel> = sites
-            .iter()
-            .map(|s| Panel {
-                title: format!("{s}"),
-                series: models
-                    .iter()
-                    .filter(|m| m.coordinate_of(*s).is_some())
-                    .map(|m| Series {
-                        name: m.name.clone(),
-                        points: rows
-                            .iter()
-                            .filter(|r| r.glove == m.name && r.site == s.as_str())
-                            .map(|r| (r.freq_hz, r.magnitude))
-                            .collect(),
-                    })
-                    .collect(),
-            })
-            .collect();
-        let svg = log_log_panels(
-            "Transmissibility |a_site / a_handle| (model estimate)",
-            "frequency (Hz)",
-            "transmissibility",
-            &panels,
-        )?;
+        let svg = fig4_svg(&models, &sites, &rows)?;
         output::write_atomic(path, svg.as_bytes())?;
         eprintln!("havsim: wrote {}", path.display());
     }
