@@ -140,7 +140,7 @@ impl Elliptic {
     /// Order `n` (even), passband ripple `ap_db`, stopband attenuation `as_db`: the
     /// selectivity follows from the degree equation.
     fn new(n: usize, ap_db: f64, as_db: f64) -> Self {
-        assert!(n % 2 == 0 && n >= 2);
+        assert!(n.is_multiple_of(2) && n >= 2);
         let ep = (10f64.powf(ap_db / 10.0) - 1.0).sqrt();
         let es = (10f64.powf(as_db / 10.0) - 1.0).sqrt();
         let k1 = ep / es;

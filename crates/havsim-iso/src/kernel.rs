@@ -221,7 +221,7 @@ impl<const W: usize> Core<W> {
                 dispatch::<W, true, false>(isa, &mut self.lanes, c, now, &mut []);
             }
             self.n += k as u64;
-            if self.n % FLUSH == 0 {
+            if self.n.is_multiple_of(FLUSH) {
                 let s = &mut self.lanes;
                 for l in 0..W {
                     s.sum_w2[l] += s.part_w2[l];

@@ -593,7 +593,7 @@ impl MeterBank {
     pub fn process_interleaved(&mut self, frames: &[f64]) {
         let k = self.channels;
         assert!(
-            frames.len() % k == 0,
+            frames.len().is_multiple_of(k),
             "MeterBank::process_interleaved: the length must be a multiple of the channel count"
         );
         self.run(frames.len() / k, &Interleaved { frames, k });

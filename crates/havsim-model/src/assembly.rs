@@ -138,7 +138,7 @@ pub(crate) fn assemble(network: &Network, lookup: &Lookup<'_>) -> Result<Assembl
             }
             inertia += p.value;
         }
-        if !(inertia > 0.0) {
+        if inertia.is_nan() || inertia <= 0.0 {
             return Err(ModelError::new(
                 file,
                 Some(spec.line),

@@ -19,6 +19,7 @@ fn gloved(name: &str) -> Model {
 /// Bare K (or C, with the damping names) typed in from the paper's equation (1), signs restored,
 /// the z_p-row erratum fixed (k2, not k1) and its z_ua–θ_b entry read as the shoulder spring's
 /// (k_s·h; the extraction shows k_e·h, which the element list rules out).
+#[allow(clippy::too_many_arguments)]
 fn paper_eq1(
     m: &Model,
     k1: &str,

@@ -74,7 +74,7 @@ pub struct ToolReport {
     pub duration_h: f64,
     /// Partial daily exposure A_i(8) = a_hv·√(T/8 h), m/s².
     pub a8: f64,
-    /// HSE exposure points, 2·a_hv²·T[h].
+    /// HSE exposure points, 2·a_hv²·T with T in hours.
     pub points: f64,
     /// Time with this tool alone to reach the EAV (2.5 m/s²), h.
     pub time_to_eav_h: f64,
@@ -130,7 +130,7 @@ pub fn daily_exposure(tools: &[ToolSpec], read: &ReadOptions) -> Result<Exposure
                 (s.a_hv, Some(s))
             }
         };
-        if !(a_hv > 0.0) {
+        if a_hv.is_nan() || a_hv <= 0.0 {
             return Err(JobError::Invalid(format!(
                 "tool '{}': a_hv is {a_hv} m/s²; a tool's magnitude must be > 0",
                 t.name
