@@ -292,6 +292,18 @@ pub fn replay(
             rows.len()
         )));
     }
+    let per_model =
+        |integrator: Integrator, warnings: &mut Vec<String>| -> Result<Engine, JobError> {
+            let mut sims = Vec::with_capacity(plans.len());
+            for (i, s) in &plans {
+                let sim = Simulator::new(&models[*i], s, fs, integrator)?;
+                for w in sim.warnings() {
+                    push_warning(w.clone(), warnings);
+                }
+                sims.push((sim, s.len()));
+            }
+            Ok(Engine::Each(sims))
+        };
     let engine = if rows.is_empty() {
         None
     } else if opts.integrator == Integrator::Exact {
@@ -299,21 +311,27 @@ pub fn replay(
             .iter()
             .map(|(i, s)| (&models[*i], s.as_slice()))
             .collect();
-        let m = MultiSimulator::new(&spec, fs)?;
-        for w in m.warnings() {
-            push_warning(w.clone(), &mut warnings);
-        }
-        Some(Engine::Fused(m))
-    } else {
-        let mut sims = Vec::with_capacity(plans.len());
-        for (i, s) in &plans {
-            let sim = Simulator::new(&models[*i], s, fs, opts.integrator)?;
-            for w in sim.warnings() {
-                push_warning(w.clone(), &mut warnings);
+        match MultiSimulator::new(&spec, fs) {
+            Ok(m) => {
+                for w in m.warnings() {
+                    push_warning(w.clone(), &mut warnings);
+                }
+                Some(Engine::Fused(m))
             }
-            sims.push((sim, s.len()));
+            // A user's model whose state matrix has no modal form: the same exact step, dense.
+            Err(havsim_sim::SimError::NoModalForm(name)) => {
+                push_warning(
+                    format!(
+                        "the {name} model has no modal form; using the dense exact step (same results, slower)"
+                    ),
+                    &mut warnings,
+                );
+                Some(per_model(Integrator::ExactDense, &mut warnings)?)
+            }
+            Err(e) => return Err(e.into()),
         }
-        Some(Engine::Each(sims))
+    } else {
+        Some(per_model(opts.integrator, &mut warnings)?)
     };
 
     let other_axes: Vec<usize> = info

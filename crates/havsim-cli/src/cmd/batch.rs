@@ -161,6 +161,12 @@ fn render(r: &BatchResult, format: Format) -> Result<String> {
                     r.gloves.len()
                 ));
             }
+            out.push_str(&heading("Tools"));
+            for tool in &r.tools {
+                let line = super::signal_line(&tool.tool, &tool.signal);
+                let bullet = if f == Format::Markdown { "- " } else { "" };
+                out.push_str(&format!("{bullet}{line}; {} h a day\n", tool.duration_h));
+            }
             out.push_str(&heading(
                 "Per tool, glove and site (a8 for the tool's daily duration)",
             ));

@@ -72,6 +72,11 @@ pub fn run(a: Args) -> Result<ExitCode> {
     }
     let mut out = t.render(a.format);
     if a.format != Format::Csv {
+        for tool in &r.tools {
+            if let Some(s) = &tool.signal {
+                out.push_str(&format!("{}\n", super::signal_line(&tool.name, s)));
+            }
+        }
         out.push_str(&format!(
             "\nDaily exposure A(8) = {:.2} m/s2, {:.0} points ({}; EAV 2.5 m/s2 = 100 points, ELV 5 m/s2 = 400 points)\n",
             r.a8, r.points, r.band

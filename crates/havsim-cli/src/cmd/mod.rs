@@ -82,3 +82,15 @@ pub fn report_warnings(notes: &[String], warnings: &[String]) {
         eprintln!("havsim: warning: {w}");
     }
 }
+
+/// One line on where a tool's a_hv came from: the signal, and the axis rule (ISO 5349-2).
+pub fn signal_line(tool: &str, s: &havsim::replay::SignalSummary) -> String {
+    format!(
+        "{tool}: {} ({} s at {} Hz), a_hv = {} m/s2 from {}",
+        s.source,
+        crate::output::sig(s.duration_s, 4),
+        s.sample_rate_hz,
+        crate::output::sig(s.a_hv, 4),
+        s.a_hv_method
+    )
+}
