@@ -482,6 +482,13 @@ signal = "missing.wav"
             .to_string_lossy()
             .ends_with(".tmp"))
     );
+    let report = std::fs::read_to_string(out_dir.join("report.md")).unwrap();
+    assert!(
+        report.contains("ISO 10819")
+            && report.contains("not a certification")
+            && report.contains("broken"),
+        "{report}"
+    );
     let e = fails(&["batch", dir.path().join("nope.toml").to_str().unwrap()]);
     assert!(e.contains("nope.toml"), "{e}");
 }

@@ -227,6 +227,29 @@ fn write_outputs(dir: &Path, r: &BatchResult, models: &[Model]) -> Result<Vec<Pa
     )?;
 
     let mut md = render(r, Format::Markdown)?;
+    if let Ok(tests) = havsim::glove_test::glove_test(models) {
+        let mut t = Table::new(&[
+            ("glove", ""),
+            ("site", ""),
+            ("tr_m", "1"),
+            ("tr_h", "1"),
+            ("passes", ""),
+        ]);
+        for g in &tests {
+            t.push(vec![
+                g.glove.clone(),
+                g.site.clone(),
+                format!("{:.3}", g.tr_m),
+                format!("{:.3}", g.tr_h),
+                if g.passes { "yes" } else { "no" }.into(),
+            ]);
+        }
+        md.push_str(&format!(
+            "\n## Virtual ISO 10819-style glove test\n\n{}\n{}\n",
+            t.render_markdown(),
+            havsim::glove_test::GLOVE_TEST_NOTE
+        ));
+    }
     md.push_str("\n## Plots\n\n![transmissibility](transmissibility.svg)\n\n");
     for tool in &r.tools {
         let s = slug(&tool.tool);
