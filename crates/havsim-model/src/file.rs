@@ -509,6 +509,16 @@ impl Glove {
     /// Parses glove-file text; `file` names it in errors.
     pub fn parse(text: &str, file: &str) -> Result<Glove, ModelError> {
         let raw: RawGloveFile = toml::from_str(text).map_err(|e| toml_error(file, text, e))?;
+        if raw.glove.name == "bare" || raw.glove.name.trim().is_empty() || raw.glove.name == "-" {
+            return Err(ModelError::new(
+                file,
+                None,
+                format!(
+                    "glove name '{}' is reserved or empty: 'bare' means no glove; give the glove its own name",
+                    raw.glove.name
+                ),
+            ));
+        }
         let parameters = parse_parameters(file, text, raw.parameters)?;
         Ok(Glove {
             file: file.to_string(),

@@ -155,6 +155,20 @@ impl Model {
             glove_file: glove.map(|g| g.file.as_str()),
         };
         let assembled = assembly::assemble(network, &lookup)?;
+        if assembled
+            .matrices
+            .k_in
+            .iter()
+            .chain(assembled.matrices.c_in.iter())
+            .all(|&x| x == 0.0)
+        {
+            // e.g. a glove with k4 = k5 = c4 = c5 = 0: the hand would not touch the handle
+            return Err(ModelError::new(
+                glove.map_or(file.file.as_str(), |g| g.file.as_str()),
+                None,
+                "no element with k or c > 0 connects the body to the handle (z_hh): nothing would reach the hand; check the handle-side stiffnesses and dampings",
+            ));
+        }
         let model = Model {
             name: glove.map_or_else(|| "bare".to_string(), |g| g.name.clone()),
             model_name: file.name.clone(),

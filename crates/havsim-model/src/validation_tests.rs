@@ -188,3 +188,36 @@ fn coordinate_held_by_nothing_is_an_error() {
     let e = model_err(&text);
     assert!(e.message.contains("'z_x' is not held"), "{e}");
 }
+
+#[test]
+fn glove_that_does_not_touch_the_handle_is_refused() {
+    let text: String = AIR
+        .lines()
+        .map(|l| {
+            if ["k4 ", "k5 ", "c4 ", "c5 "]
+                .iter()
+                .any(|p| l.starts_with(p))
+            {
+                format!(
+                    "{} = {{ value = 0, unit = \"{}\" }}\n",
+                    &l[..2],
+                    if l.starts_with('k') { "N/m" } else { "N s/m" }
+                )
+            } else {
+                format!("{l}\n")
+            }
+        })
+        .collect();
+    let e = glove_err(&text);
+    assert!(e.message.contains("connects the body to the handle"), "{e}");
+}
+
+#[test]
+fn glove_cannot_be_called_bare() {
+    let e = Glove::parse(
+        &AIR.replace("name = \"air-bladder\"", "name = \"bare\""),
+        "g.toml",
+    )
+    .unwrap_err();
+    assert!(e.message.contains("reserved"), "{e}");
+}

@@ -321,7 +321,7 @@ impl CsvSource {
             if rows < 2 {
                 return Err(SignalError::Empty {
                     path: path.into(),
-                    what: "a single data row: the sample rate cannot be inferred from one time value (pass --sample-rate)".into(),
+                    what: "a single data row: the sample rate cannot be inferred from one time value (pass --fs, or `sample_rate_hz` in a scenario)".into(),
                 });
             }
             let t0 = src.ahead[1];
@@ -642,7 +642,7 @@ mod tests {
         let p = file(d.path(), "n.csv", "z\n1\n2\n3\n");
         let e = open(&p, &ReadOptions::default()).err().unwrap();
         assert!(matches!(e, SignalError::NoSampleRate { .. }));
-        assert!(e.to_string().contains("--sample-rate"), "{e}");
+        assert!(e.to_string().contains("--fs"), "{e}");
         let o = ReadOptions {
             sample_rate_hz: Some(12_800.0),
             ..ReadOptions::default()

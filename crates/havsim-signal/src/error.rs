@@ -73,7 +73,7 @@ pub enum SignalError {
     },
 
     /// Integer samples have no physical unit: a scale is required.
-    #[error("{} holds {bits}-bit integer samples, which carry no physical unit: pass --scale A, the acceleration at integer full scale (in m/s², or in g with --units g), from the logger's calibration sheet; havsim never guesses a default", path.display())]
+    #[error("{} holds {bits}-bit integer samples, which carry no physical unit: pass --scale A (`scale` in a scenario), the acceleration at integer full scale (in m/s², or in g with --units g), from the logger's calibration sheet; havsim never guesses a default", path.display())]
     MissingScale {
         /// The file.
         path: PathBuf,
@@ -117,7 +117,7 @@ pub enum SignalError {
     },
 
     /// The sample rate cannot be determined for a CSV file.
-    #[error("{} has no time column (time, time_s, t, time_ms) and no sample rate: add a time column, a comment line `# sample_rate_hz = 20000` before the header, or pass --sample-rate", path.display())]
+    #[error("{} has no time column (time, time_s, t, time_ms) and no sample rate: add a time column, a comment line `# sample_rate_hz = 20000` before the header, or pass --fs HZ (`sample_rate_hz` in a scenario)", path.display())]
     NoSampleRate {
         /// The file.
         path: PathBuf,
@@ -225,7 +225,8 @@ pub enum SignalWarning {
         runs: u64,
     },
     /// |mean| > 10 % of the r.m.s. and > 0.5 m/s²: a DC offset (sensor offset, accelerometer
-    /// zero shift after shocks). W_h removes it, but it hints at a sensor problem.
+    /// zero shift after shocks). W_h removes a steady offset, but the start-up step inflates
+    /// a_w unless `--settle` drops it; and it hints at a sensor problem.
     DcOffset {
         /// Channel name.
         channel: String,
@@ -263,7 +264,7 @@ impl fmt::Display for SignalWarning {
             ),
             SignalWarning::DcOffset { channel, mean, rms } => write!(
                 f,
-                "channel \"{channel}\" has a DC offset of {mean:.3} m/s² (r.m.s. {rms:.3} m/s²): check the accelerometer (DC shift after shocks, cable, mounting); W_h removes the offset itself"
+                "channel \"{channel}\" has a DC offset of {mean:.3} m/s² (r.m.s. {rms:.3} m/s²): check the accelerometer (DC shift after shocks, cable, mounting); W_h removes a steady offset, but the model and filters start from rest, so drop the start-up step with --settle (e.g. --settle 1)"
             ),
             SignalWarning::SampleRateDrift {
                 nominal_hz,

@@ -361,6 +361,13 @@ impl ProfileParams {
         let fs = self.sample_rate_hz;
         check_sample_rate(&format!("synth {profile}"), fs)?;
         let nyq = 0.45 * fs;
+        if fs > 1.0e6 {
+            return bad(
+                "sample_rate_hz",
+                fs,
+                "at most 1 MHz (hand-arm vibration needs 10–50 kHz)".into(),
+            );
+        }
         if !(self.duration_s.is_finite() && self.duration_s > 0.0 && self.duration_s <= 1e7) {
             return bad(
                 "duration_s",

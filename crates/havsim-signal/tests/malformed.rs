@@ -169,7 +169,7 @@ fn malformed_input_matrix() {
             b"z\n1\n2\n".to_vec(),
             &plain,
             |e| matches!(e, SignalError::NoSampleRate { .. }),
-            &["--sample-rate", "# sample_rate_hz"],
+            &["--fs", "# sample_rate_hz"],
         ),
         (
             "slow.csv",

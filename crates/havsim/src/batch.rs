@@ -12,6 +12,9 @@ use crate::JobError;
 use crate::replay::{ReplayOptions, ReplayResult, SignalSummary, SiteResult, replay};
 use crate::scenario::{Scenario, Tool, ToolSource};
 
+/// Most worker threads `run_batch` starts.
+pub const MAX_JOBS: usize = 256;
+
 /// One tool's results.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ToolResult {
@@ -69,8 +72,13 @@ pub struct DayRow {
     pub site: String,
     /// √(Σ A_i(8)²), m/s² (handle: compliance; sites: model estimate).
     pub a8: f64,
-    /// Change against bare, %.
+    /// Change against bare, % (only when both days are complete).
     pub change_vs_bare_pct: Option<f64>,
+    /// Every tool of the scenario is in `a8`. When false, the tools in `missing` failed and
+    /// `a8` understates the day: do not use it for compliance.
+    pub complete: bool,
+    /// Tools left out of `a8` because they failed (for this glove).
+    pub missing: Vec<String>,
 }
 
 /// A tool that could not be evaluated.
@@ -104,8 +112,41 @@ pub struct BatchResult {
 fn open_source(tool: &Tool) -> Result<Box<dyn SignalSource>, JobError> {
     Ok(match &tool.source {
         ToolSource::File { path, read } => havsim_signal::open(path, read)?,
-        ToolSource::Synth { profile, params } => Box::new(Synth::new(*profile, params.clone())?),
+        ToolSource::Synth {
+            profile,
+            params,
+            axis_factor,
+        } => Box::new(WithAxisFactor::new(
+            Synth::new(*profile, params.clone())?,
+            *axis_factor,
+        )),
     })
+}
+
+/// A source whose single axis is scaled to a_hv by an ISO 5349-2 axis factor.
+struct WithAxisFactor<S> {
+    inner: S,
+    info: havsim_signal::SignalInfo,
+}
+
+impl<S: SignalSource> WithAxisFactor<S> {
+    fn new(inner: S, axis_factor: f64) -> Self {
+        let mut info = inner.info().clone();
+        info.axis_factor = axis_factor;
+        WithAxisFactor { inner, info }
+    }
+}
+
+impl<S: SignalSource> SignalSource for WithAxisFactor<S> {
+    fn info(&self) -> &havsim_signal::SignalInfo {
+        &self.info
+    }
+    fn read_frames(&mut self, out: &mut [f64]) -> Result<usize, havsim_signal::SignalError> {
+        self.inner.read_frames(out)
+    }
+    fn finish(&mut self) -> havsim_signal::SignalReport {
+        self.inner.finish()
+    }
 }
 
 /// Runs `scenario` with `models` on `jobs` worker threads (`None`: one per core); `progress` is
@@ -116,9 +157,15 @@ pub fn run_batch(
     jobs: Option<usize>,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<BatchResult, JobError> {
-    if jobs == Some(0) {
-        return Err(JobError::Invalid("--jobs must be at least 1".into()));
+    if let Some(j) = jobs
+        && !(1..=MAX_JOBS).contains(&j)
+    {
+        return Err(JobError::Invalid(format!(
+            "--jobs must be from 1 to {MAX_JOBS}, not {j}"
+        )));
     }
+    // no more threads than runs
+    let jobs = jobs.map(|j| j.min((scenario.tools.len() * models.len()).max(1)));
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.unwrap_or(0))
         .build()
@@ -198,7 +245,15 @@ fn assemble(
             });
         }
         replays.sort_by_key(|(m, _)| *m);
-        let signal = replays[0].1.signal.clone();
+        let mut signal = replays[0].1.signal.clone();
+        // every glove's simulation warnings (their accuracy differs), each once
+        for (_, r) in &replays[1..] {
+            for w in &r.signal.warnings {
+                if !signal.warnings.contains(w) {
+                    signal.warnings.push(w.clone());
+                }
+            }
+        }
         let bare: Vec<SiteResult> = replays
             .iter()
             .flat_map(|(_, r)| r.results.iter())
@@ -261,15 +316,19 @@ fn assemble(
         .collect();
     for m in models {
         for site in &site_names {
-            let parts: Vec<f64> = tools
-                .iter()
-                .filter_map(|t| {
+            let mut parts = Vec::new();
+            let mut missing = Vec::new();
+            for tool in &scenario.tools {
+                let found = tools.iter().find(|t| t.tool == tool.name).and_then(|t| {
                     t.results
                         .iter()
                         .find(|r| r.glove == m.name && &r.site == site)
-                        .map(|r| r.a8)
-                })
-                .collect();
+                });
+                match found {
+                    Some(r) => parts.push(r.a8),
+                    None => missing.push(tool.name.clone()),
+                }
+            }
             if parts.is_empty() {
                 continue;
             }
@@ -278,20 +337,22 @@ fn assemble(
                 site: site.clone(),
                 a8: parts.iter().map(|a| a * a).sum::<f64>().sqrt(),
                 change_vs_bare_pct: None,
+                complete: missing.is_empty(),
+                missing,
             });
         }
     }
-    let bare_day: Vec<(String, f64)> = day
+    let bare_day: Vec<(String, f64, bool)> = day
         .iter()
         .filter(|d| d.glove == "bare")
-        .map(|d| (d.site.clone(), d.a8))
+        .map(|d| (d.site.clone(), d.a8, d.complete))
         .collect();
     for d in &mut day {
-        if d.glove != "bare" && d.site != "handle" {
+        if d.glove != "bare" && d.site != "handle" && d.complete {
             d.change_vs_bare_pct = bare_day
                 .iter()
-                .find(|(s, _)| *s == d.site)
-                .map(|(_, b)| 100.0 * (d.a8 / b - 1.0));
+                .find(|(s, _, complete)| *s == d.site && *complete)
+                .map(|(_, b, _)| 100.0 * (d.a8 / b - 1.0));
         }
     }
     BatchResult {
@@ -351,7 +412,10 @@ sample_rate_hz = 10000
         );
         assert_eq!(r.tools.len(), 2);
         for (tool, t) in [(&s.tools[0], &r.tools[0]), (&s.tools[2], &r.tools[1])] {
-            let ToolSource::Synth { profile, params } = &tool.source else {
+            let ToolSource::Synth {
+                profile, params, ..
+            } = &tool.source
+            else {
                 panic!()
             };
             let mut src = Synth::new(*profile, params.clone()).unwrap();
@@ -398,6 +462,14 @@ sample_rate_hz = 10000
             })
             .collect();
         assert!((day.a8 - parts.iter().map(|a| a * a).sum::<f64>().sqrt()).abs() < 1e-12);
+        // ... and says it is incomplete: the failed tool is missing, so no change against bare
+        assert!(!day.complete && day.missing == ["missing"], "{day:?}");
+        assert!(
+            r.day
+                .iter()
+                .all(|d| !d.complete && d.change_vs_bare_pct.is_none())
+        );
+        assert!(run_batch(&s, &models, Some(100_000), &|_, _| {}).is_err());
         let single = run_batch(&s, &models, Some(1), &|_, _| {}).unwrap();
         assert_eq!(single, r, "thread count does not change results");
     }

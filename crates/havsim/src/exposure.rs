@@ -107,14 +107,30 @@ pub struct ExposureReport {
 }
 
 /// The a_hv of a signal file at the handle (W_h, all three axes when present).
-pub fn handle_ahv(path: &Path, read: &ReadOptions) -> Result<SignalSummary, JobError> {
+/// `settle_s` seconds at the start are left out (the filters' start-up step).
+pub fn handle_ahv(
+    path: &Path,
+    read: &ReadOptions,
+    settle_s: f64,
+) -> Result<SignalSummary, JobError> {
     let mut src = havsim_signal::open(path, read)?;
-    let r = replay(&mut src, &[], &ReplayOptions::default())?;
+    let r = replay(
+        &mut src,
+        &[],
+        &ReplayOptions {
+            settle_s,
+            ..ReplayOptions::default()
+        },
+    )?;
     Ok(r.signal)
 }
 
-/// Evaluates a working day.
-pub fn daily_exposure(tools: &[ToolSpec], read: &ReadOptions) -> Result<ExposureReport, JobError> {
+/// Evaluates a working day; signal files are read with `read`, dropping `settle_s` seconds.
+pub fn daily_exposure(
+    tools: &[ToolSpec],
+    read: &ReadOptions,
+    settle_s: f64,
+) -> Result<ExposureReport, JobError> {
     if tools.is_empty() {
         return Err(JobError::Invalid(
             "no tools: give at least one --tool NAME=VALUE@DURATION".into(),
@@ -126,7 +142,7 @@ pub fn daily_exposure(tools: &[ToolSpec], read: &ReadOptions) -> Result<Exposure
         let (a_hv, signal) = match &t.value {
             ToolValue::Ahv(a) => (*a, None),
             ToolValue::Signal(p) => {
-                let s = handle_ahv(p, read)?;
+                let s = handle_ahv(p, read, settle_s)?;
                 (s.a_hv, Some(s))
             }
         };
@@ -172,7 +188,7 @@ mod tests {
 
     fn day(tools: &[&str]) -> ExposureReport {
         let specs: Vec<ToolSpec> = tools.iter().map(|t| ToolSpec::parse(t).unwrap()).collect();
-        daily_exposure(&specs, &ReadOptions::default()).unwrap()
+        daily_exposure(&specs, &ReadOptions::default(), 0.0).unwrap()
     }
 
     #[test]
@@ -216,7 +232,7 @@ mod tests {
             .iter()
             .map(|t| ToolSpec::parse(t).unwrap())
             .collect();
-        let e = daily_exposure(&specs, &ReadOptions::default()).unwrap_err();
+        let e = daily_exposure(&specs, &ReadOptions::default(), 0.0).unwrap_err();
         assert!(e.to_string().contains("24"), "{e}");
         assert!(matches!(
             ToolSpec::parse("d=missing.wav@1h").unwrap().value,

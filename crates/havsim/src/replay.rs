@@ -121,6 +121,9 @@ pub struct SiteResult {
     /// With a daily duration: A(8) this exposure would give, m/s². At the handle it is the
     /// compliance value, from a_hv; at a body site it is a model estimate from the site's a_w.
     pub a8: Option<f64>,
+    /// What `a8` is computed from: `a_hv` at the handle (all axes, or the drive axis times the
+    /// axis factor: the compliance value), `a_w` at a body site (its single z_h axis).
+    pub a8_from: &'static str,
     /// One-third-octave bands 6.3–1250 Hz, when asked for.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub bands: Vec<BandValue>,
@@ -267,6 +270,17 @@ pub fn replay(
     };
 
     // (model index, site) of every simulated row, in output order.
+    for m in models {
+        for s in opts.sites.iter().filter(|s| m.coordinate_of(**s).is_none()) {
+            push_warning(
+                format!(
+                    "the {} model has no {s} site (glove surfaces exist only with a glove): skipped for it",
+                    m.name
+                ),
+                &mut warnings,
+            );
+        }
+    }
     let plans: Vec<(usize, Vec<Site>)> = models
         .iter()
         .enumerate()
@@ -424,6 +438,12 @@ pub fn replay(
             info.source, report.duration_s, opts.settle_s
         )));
     }
+    if handle.a_w_rms == 0.0 {
+        push_warning(
+            "the handle signal has no W_h-weighted content (a_w = 0): transmissibility and changes are undefined (shown as -); is this the right channel and file?".into(),
+            &mut warnings,
+        );
+    }
     let drive_name = info
         .channel_names
         .get(info.drive_channel)
@@ -554,6 +574,7 @@ fn site_row(
         },
         change_vs_bare_pct: if glove == "bare" { None } else { change },
         a8,
+        a8_from: if site == "handle" { "a_hv" } else { "a_w" },
         bands: m
             .bands
             .iter()
@@ -751,6 +772,32 @@ mod tests {
         );
         assert!((r.signal.a_hw_drive / w(160.0, 8.0) - 1.0).abs() < 0.002);
         assert_eq!(r.signal.axes.as_ref().unwrap().len(), 3);
+    }
+
+    #[test]
+    fn missing_sites_and_a_silent_signal_are_warned() {
+        let models = load_models(None, &[]).unwrap();
+        let opts = ReplayOptions {
+            sites: vec![Site::GlovePalm],
+            ..ReplayOptions::default()
+        };
+        let r = run(&models, &opts);
+        assert!(
+            r.signal
+                .warnings
+                .iter()
+                .any(|w| w.contains("bare model has no glove-palm")),
+            "{:?}",
+            r.signal.warnings
+        );
+        let mut src = MemorySource::mono("zero", FS, "z", vec![0.0; 20_000]).unwrap();
+        let r = replay(&mut src, &models, &ReplayOptions::default()).unwrap();
+        assert!(
+            r.signal
+                .warnings
+                .iter()
+                .any(|w| w.contains("no W_h-weighted content"))
+        );
     }
 
     #[test]

@@ -48,6 +48,8 @@ pub enum ToolSource {
         profile: Profile,
         /// Its parameters (defaults, then the file's).
         params: ProfileParams,
+        /// ISO 5349-2 factor on the single synthetic axis to estimate a_hv (1.0 ..= 1.7).
+        axis_factor: f64,
     },
 }
 
@@ -301,6 +303,8 @@ impl Scenario {
                         sample_rate_hz: t.sample_rate_hz,
                         axis_factor: t.axis_factor.unwrap_or(1.0),
                     };
+                    read.validate()
+                        .map_err(|e| tool_err("signal options", e.to_string()))?;
                     ToolSource::File {
                         path: resolve(p),
                         read,
@@ -346,7 +350,18 @@ impl Scenario {
                             .set(k, &value)
                             .map_err(|e| tool_err(&format!("params.{k}"), e.to_string()))?;
                     }
-                    ToolSource::Synth { profile, params }
+                    let axis_factor = t.axis_factor.unwrap_or(1.0);
+                    if !(1.0..=1.7).contains(&axis_factor) {
+                        return Err(tool_err(
+                            "axis_factor",
+                            format!("{axis_factor} is outside 1.0..=1.7 (ISO 5349-2)"),
+                        ));
+                    }
+                    ToolSource::Synth {
+                        profile,
+                        params,
+                        axis_factor,
+                    }
                 }
             };
             tools.push(Tool {
@@ -354,6 +369,15 @@ impl Scenario {
                 duration_h,
                 source,
             });
+        }
+        let total_h: f64 = tools.iter().map(|t| t.duration_h).sum();
+        if total_h > 24.0 {
+            return Err(err(
+                None,
+                format!(
+                    "the tools add up to {total_h} h, more than a day (24 h): check the durations"
+                ),
+            ));
         }
         let _ = raw.scenario.description;
         Ok(Scenario {
@@ -414,7 +438,9 @@ mod tests {
             other => panic!("{other:?}"),
         }
         match &s.tools[2].source {
-            ToolSource::Synth { profile, params } => {
+            ToolSource::Synth {
+                profile, params, ..
+            } => {
                 assert_eq!(*profile, Profile::Sander);
                 assert_eq!(
                     (params.seed, params.ahv, params.sample_rate_hz),
@@ -484,6 +510,31 @@ mod tests {
                 .1
                 .contains("longer than a day")
         );
+    }
+
+    #[test]
+    fn synth_axis_factor_day_length_and_signal_options() {
+        let text = WORKSHOP.replace(
+            "synth = \"sander\"",
+            "synth = \"sander\"\naxis_factor = 1.5",
+        );
+        match &parse(&text).unwrap().tools[2].source {
+            ToolSource::Synth { axis_factor, .. } => assert_eq!(*axis_factor, 1.5),
+            other => panic!("{other:?}"),
+        }
+        let text = WORKSHOP.replace(
+            "synth = \"sander\"",
+            "synth = \"sander\"\naxis_factor = 2.5",
+        );
+        assert!(err_at(&text).1.contains("axis_factor"));
+        let text = WORKSHOP.replace("duration = \"1h30m\"", "duration = \"22h\"");
+        assert!(err_at(&text).1.contains("more than a day"));
+        let text = WORKSHOP.replace(
+            "signal = \"../signals/grinder.wav\"",
+            "signal = \"../signals/grinder.wav\"\naxis_factor = 2.0",
+        );
+        let (line, msg) = err_at(&text);
+        assert!(line.is_some() && msg.contains("angle grinder"), "{msg}");
     }
 
     #[test]

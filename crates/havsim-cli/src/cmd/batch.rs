@@ -63,6 +63,7 @@ fn tool_table(r: &BatchResult) -> Table {
         ("a_w_rms", "m/s2"),
         ("change_vs_bare", "%"),
         ("a8", "m/s2"),
+        ("a8_from", ""),
     ]);
     for tool in &r.tools {
         for row in &tool.results {
@@ -73,25 +74,40 @@ fn tool_table(r: &BatchResult) -> Table {
                 sig(row.a_w_rms, 4),
                 pct(row.change_vs_bare_pct),
                 sig(row.a8, 3),
+                row.detail.a8_from.into(),
             ]);
         }
     }
     t
 }
 
-fn day_table(r: &BatchResult) -> Table {
+/// The day's A(8) per glove and site; `csv`: full precision and empty cells for people's "-".
+fn day_table(r: &BatchResult, csv: bool) -> Table {
     let mut t = Table::new(&[
         ("glove", ""),
         ("site", ""),
         ("day_a8", "m/s2"),
         ("change_vs_bare", "%"),
+        ("complete", ""),
+        ("missing_tools", ""),
     ]);
     for d in &r.day {
+        let (a8, change) = if csv {
+            (
+                format!("{:.6e}", d.a8),
+                d.change_vs_bare_pct
+                    .map_or_else(String::new, |c| format!("{c:.3}")),
+            )
+        } else {
+            (sig(d.a8, 3), pct(d.change_vs_bare_pct))
+        };
         t.push(vec![
             d.glove.clone(),
             d.site.clone(),
-            sig(d.a8, 3),
-            pct(d.change_vs_bare_pct),
+            a8,
+            change,
+            if d.complete { "yes" } else { "NO" }.into(),
+            d.missing.join("; "),
         ]);
     }
     t
@@ -172,9 +188,13 @@ fn render(r: &BatchResult, format: Format) -> Result<String> {
             ));
             out.push_str(&tool_table(r).render(f));
             out.push_str(&heading(
-                "The day, all tools (A(8) at the handle is the compliance value)",
+                if r.day.iter().all(|d| d.complete) {
+                    "The day, all tools (A(8) at the handle is the compliance value)"
+                } else {
+                    "The day: INCOMPLETE, failed tools are missing from A(8) (rows marked NO understate the day)"
+                },
             ));
-            out.push_str(&day_table(r).render(f));
+            out.push_str(&day_table(r, false).render(f));
             out.push_str(&heading(
                 "Gloves ranked per tool and site (lowest a_w first)",
             ));
@@ -193,7 +213,7 @@ fn render(r: &BatchResult, format: Format) -> Result<String> {
                     ));
                 }
             }
-            out.push_str(&format!("\n{}\n", r.note));
+            out.push_str(&format!("\n{}\n{}\n", r.note, super::replay::A8_FROM_NOTE));
             out
         }
     })
@@ -211,7 +231,7 @@ fn write_outputs(dir: &Path, r: &BatchResult, models: &[Model]) -> Result<Vec<Pa
     };
     put("results.csv", &render(r, Format::Csv)?)?;
     put("results.json", &render(r, Format::Json)?)?;
-    put("day.csv", &day_table(r).render_csv())?;
+    put("day.csv", &day_table(r, true).render_csv())?;
 
     // Fig. 4 for the scenario's gloves
     let freqs = default_sweep();

@@ -17,6 +17,9 @@ pub struct Args {
     tools: Vec<String>,
     #[command(flatten)]
     read: SignalArgs,
+    /// Seconds dropped at the start of each signal file (the filters' start-up step).
+    #[arg(long, default_value_t = 0.0, value_name = "S")]
+    settle: f64,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
@@ -40,7 +43,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         .iter()
         .map(|t| ToolSpec::parse(t))
         .collect::<Result<Vec<_>, _>>()?;
-    let r = daily_exposure(&specs, &a.read.read_options()?)?;
+    let r = daily_exposure(&specs, &a.read.read_options()?, a.settle)?;
     for t in &r.tools {
         if let Some(s) = &t.signal {
             super::report_warnings(&s.notes, &s.warnings);

@@ -83,7 +83,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     }
     let mut out = t.render(a.format);
     if a.format != Format::Csv {
-        out.push_str(&format!("\n{GLOVE_TEST_NOTE}\nThe finger rows go beyond the standard, which judges the palm only.\n"));
+        out.push_str(&format!("\n{GLOVE_TEST_NOTE}\nSites are the glove's inner surfaces: palm = z_tp (where the standard's palm adapter sits), fingers = z_tf; the finger rows go beyond the standard, which judges the palm only.\n"));
     }
     output::print(&out)?;
     Ok(ExitCode::SUCCESS)

@@ -116,6 +116,9 @@ pub fn spectra_plot(r: &ReplayResult, title: &str) -> Result<String> {
     )
 }
 
+/// What the a8_from column means.
+pub const A8_FROM_NOTE: &str = "a8_from: a_hv = the handle's vibration total value (all axes, or the drive axis x the axis factor; the compliance figure); a_w = the site's single z_h-axis weighted value (a model estimate).";
+
 /// Band r.m.s. per glove and site, one row per band.
 fn band_table(r: &ReplayResult) -> Table {
     let mut t = Table::new(&[
@@ -154,19 +157,60 @@ pub fn render(r: &ReplayResult, format: Format) -> Result<String> {
         ("transmissibility", "1"),
         ("change_vs_bare", "%"),
         ("a8", "m/s2"),
+        ("a8_from", ""),
     ]);
+    let csv = format == Format::Csv;
+    // CSV: full precision, empty cells for undefined values; table: rounded, "-".
+    let num = |x: f64, digits: usize| {
+        if csv {
+            if x.is_finite() {
+                format!("{x:.6e}")
+            } else {
+                String::new()
+            }
+        } else {
+            sig(x, digits)
+        }
+    };
+    let opt = |x: Option<f64>, digits: usize| {
+        x.map_or_else(
+            || if csv { String::new() } else { "-".into() },
+            |v| num(v, digits),
+        )
+    };
     for row in &r.results {
+        let change = row.change_vs_bare_pct.filter(|c| c.is_finite());
         t.push(vec![
             row.glove.clone(),
             row.site.clone(),
-            sig(row.a_w_rms, 4),
-            sig(row.a_bl_rms, 4),
-            sig(row.mtvv, 4),
-            format!("{:.2}", row.crest_factor),
-            format!("{:.3}", row.transmissibility),
-            row.change_vs_bare_pct
-                .map_or_else(|| "-".into(), |c| format!("{c:+.1}")),
-            row.a8.map_or_else(|| "-".into(), |a| sig(a, 3)),
+            num(row.a_w_rms, 4),
+            num(row.a_bl_rms, 4),
+            num(row.mtvv, 4),
+            if csv {
+                num(row.crest_factor, 3)
+            } else if row.crest_factor.is_finite() {
+                format!("{:.2}", row.crest_factor)
+            } else {
+                "-".into()
+            },
+            if csv {
+                num(row.transmissibility, 3)
+            } else if row.transmissibility.is_finite() {
+                format!("{:.3}", row.transmissibility)
+            } else {
+                "-".into()
+            },
+            if csv {
+                opt(change, 3)
+            } else {
+                change.map_or_else(|| "-".into(), |c| format!("{c:+.1}"))
+            },
+            opt(row.a8, 3),
+            if row.a8.is_some() {
+                row.a8_from.into()
+            } else {
+                String::new()
+            },
         ]);
     }
     if format == Format::Csv {
@@ -190,6 +234,6 @@ pub fn render(r: &ReplayResult, format: Format) -> Result<String> {
     }
     out.push('\n');
     out.push_str(&t.render(format));
-    out.push_str(&format!("\n{}\n", r.note));
+    out.push_str(&format!("\n{}\n{A8_FROM_NOTE}\n", r.note));
     Ok(out)
 }
