@@ -263,6 +263,12 @@ pub fn replay(
         )));
     }
     let mut warnings: Vec<String> = info.warnings.iter().map(|w| w.to_string()).collect();
+    if info.axes.is_some() && info.axis_factor != 1.0 {
+        warnings.push(format!(
+            "axis factor {} not applied: the signal has three axes, so a_hv uses all three",
+            info.axis_factor
+        ));
+    }
     let push_warning = |w: String, warnings: &mut Vec<String>| {
         if !warnings.contains(&w) {
             warnings.push(w);

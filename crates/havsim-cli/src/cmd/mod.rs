@@ -94,3 +94,20 @@ pub fn signal_line(tool: &str, s: &havsim::replay::SignalSummary) -> String {
         s.a_hv_method
     )
 }
+
+/// The output format a signal file's extension names: `.wav` or `.csv`, nothing else.
+pub fn output_format(path: &std::path::Path) -> anyhow::Result<havsim_signal::write::Format> {
+    match path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+    {
+        Some("wav") => Ok(havsim_signal::write::Format::Wav),
+        Some("csv") => Ok(havsim_signal::write::Format::Csv),
+        _ => anyhow::bail!(
+            "{}: give the output a .wav (32-bit float) or .csv name",
+            path.display()
+        ),
+    }
+}

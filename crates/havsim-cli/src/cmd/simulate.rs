@@ -44,7 +44,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let fs = src.info().sample_rate_hz;
     let names = channel_names(&models, &sites);
     let name_refs: Vec<&str> = names.iter().map(String::as_str).collect();
-    let (warnings, notes) = match OutFormat::from_path(&a.output) {
+    let (warnings, notes) = match super::output_format(&a.output)? {
         OutFormat::Wav => {
             let mut w = WavWriter::create(&a.output, fs, names.len())?;
             let (warn, _) = simulate(&mut src, &models, &sites, a.integrator, |f| {

@@ -5,7 +5,7 @@ use std::process::ExitCode;
 
 use anyhow::Result;
 use havsim_signal::synth::{Profile, ProfileParams, Synth};
-use havsim_signal::write::{Format as OutFormat, write_source};
+use havsim_signal::write::write_source;
 
 /// Generate a synthetic tool signal (32-bit float WAV in m/s², or CSV). The same seed gives
 /// byte-identical output.
@@ -40,6 +40,13 @@ pub struct Args {
 pub fn run(a: Args) -> Result<ExitCode> {
     let profile: Profile = a.profile.parse()?;
     let mut p = ProfileParams::new(profile);
+    // --set first, so that the named flags (--duration, --fs, --seed, --ahv, --rpm) win.
+    for kv in &a.set {
+        let (k, v) = kv.split_once('=').ok_or_else(|| {
+            anyhow::anyhow!("--set '{kv}': write KEY=VALUE, e.g. --set harmonics=4")
+        })?;
+        p.set(k, v)?;
+    }
     if let Some(d) = a.duration {
         p.duration_s = d;
     }
@@ -55,14 +62,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
     if let Some(r) = a.rpm {
         p.rpm = r;
     }
-    for kv in &a.set {
-        let (k, v) = kv.split_once('=').ok_or_else(|| {
-            anyhow::anyhow!("--set '{kv}': write KEY=VALUE, e.g. --set harmonics=4")
-        })?;
-        p.set(k, v)?;
-    }
     let mut synth = Synth::new(profile, p)?;
-    let report = write_source(&mut synth, &a.output, OutFormat::from_path(&a.output))?;
+    let report = write_source(&mut synth, &a.output, super::output_format(&a.output)?)?;
     for w in &report.warnings {
         eprintln!("havsim: warning: {w}");
     }
