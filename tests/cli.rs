@@ -543,3 +543,55 @@ fn replay_bands_in_json() {
         }
     }
 }
+
+#[test]
+fn batch_and_replay_take_a_user_model_file() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("arm.toml");
+    let text = include_str!("../crates/havsim-model/data/bent-arm.toml")
+        .replace("value = 0.466,", "value = 0.6,");
+    std::fs::write(&model, text).unwrap();
+    let signal = root.join("signals/grinder.wav");
+    let builtin = ok(&[
+        "replay",
+        signal.to_str().unwrap(),
+        "--glove",
+        "bare",
+        "--format",
+        "csv",
+    ]);
+    let mine = ok(&[
+        "replay",
+        signal.to_str().unwrap(),
+        "--glove",
+        "bare",
+        "--model",
+        model.to_str().unwrap(),
+        "--format",
+        "csv",
+    ]);
+    assert_ne!(builtin, mine, "a heavier palm changes the palm row");
+    let scen = dir.path().join("s.toml");
+    std::fs::write(
+        &scen,
+        format!(
+            "[scenario]\nname = \"m\"\ngloves = [\"bare\"]\nmodel = \"arm.toml\"\n[[tools]]\nname = \"g\"\nduration = \"1h\"\nsignal = \"{}\"\n",
+            signal.display()
+        ),
+    )
+    .unwrap();
+    let out = ok(&["batch", scen.to_str().unwrap(), "--format", "csv"]);
+    let palm = |csv: &str, col: usize| -> String {
+        csv.lines()
+            .find(|l| l.contains(",palm,"))
+            .unwrap()
+            .split(',')
+            .nth(col)
+            .unwrap()
+            .to_string()
+    };
+    let a: f64 = palm(&out, 3).parse().unwrap();
+    let b: f64 = palm(&mine, 2).parse().unwrap();
+    assert!((a - b).abs() < 1e-9 * b, "batch {a} vs replay {b}");
+}

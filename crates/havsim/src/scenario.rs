@@ -4,6 +4,7 @@
 //! [scenario]
 //! name = "workshop"
 //! gloves = ["bare", "air-bladder", "gel-filled"]   # names or glove files
+//! model = "my-arm.toml"                           # optional: instead of the built-in model
 //!
 //! [options]
 //! sites = ["fingers", "palm", "forearm"]
@@ -83,6 +84,8 @@ pub struct Scenario {
     pub integrator: Integrator,
     /// Output folder, resolved against the scenario file, if the file names one.
     pub out: Option<PathBuf>,
+    /// A model file instead of the built-in bent-arm model, resolved against the scenario file.
+    pub model: Option<PathBuf>,
 }
 
 #[derive(Deserialize)]
@@ -102,6 +105,8 @@ struct RawHeader {
     description: String,
     #[serde(default)]
     gloves: Option<Spanned<Vec<String>>>,
+    #[serde(default)]
+    model: Option<String>,
 }
 
 #[derive(Deserialize, Default)]
@@ -389,6 +394,7 @@ impl Scenario {
             settle_s,
             integrator,
             out: raw.options.out.as_deref().map(resolve),
+            model: raw.scenario.model.as_deref().map(resolve),
         })
     }
 }

@@ -25,6 +25,9 @@ pub struct Args {
     /// Folder for the results, plots and report.md (default: the scenario's `out`, if any).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
+    /// A model file instead of the scenario's (or the built-in) model.
+    #[arg(long = "model", value_name = "FILE")]
+    model: Option<PathBuf>,
     /// Override the scenario's integrator: exact or dopri5.
     #[arg(long, value_parser = super::parse_integrator)]
     integrator: Option<havsim_sim::Integrator>,
@@ -355,7 +358,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
     if let Some(i) = a.integrator {
         scenario.integrator = i;
     }
-    let models = havsim::models::load_models(None, &scenario.gloves)?;
+    let model_file = a.model.clone().or(scenario.model.clone());
+    let models = havsim::models::load_models(model_file.as_deref(), &scenario.gloves)?;
     let total = scenario.tools.len() * models.len();
     let bar = if std::io::stderr().is_terminal() {
         let b = indicatif::ProgressBar::new(total as u64);
