@@ -134,6 +134,24 @@ struct RawTool {
     axis_factor: Option<f64>,
 }
 
+/// `a/b/../c` → `a/c`, lexically (no file system access), so reports show plain paths.
+fn normalize(p: &Path) -> PathBuf {
+    use std::path::Component;
+    let mut out = PathBuf::new();
+    for c in p.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir
+                if matches!(out.components().next_back(), Some(Component::Normal(_))) =>
+            {
+                out.pop();
+            }
+            other => out.push(other.as_os_str()),
+        }
+    }
+    out
+}
+
 fn line_of(text: &str, offset: usize) -> usize {
     text[..offset.min(text.len())]
         .bytes()
@@ -173,7 +191,7 @@ impl Scenario {
             if p.is_absolute() {
                 p.to_path_buf()
             } else {
-                base.join(p)
+                normalize(&base.join(p))
             }
         };
 
@@ -436,10 +454,10 @@ mod tests {
         assert_eq!(s.tools[0].duration_h, 2.0);
         assert_eq!(s.tools[2].duration_h, 1.5);
         assert_eq!(s.settle_s, 0.5);
-        assert_eq!(s.out, Some(PathBuf::from("scen/../results/workshop")));
+        assert_eq!(s.out, Some(PathBuf::from("results/workshop")));
         match &s.tools[0].source {
             ToolSource::File { path, .. } => {
-                assert_eq!(path, &PathBuf::from("scen/../signals/grinder.wav"))
+                assert_eq!(path, &PathBuf::from("signals/grinder.wav"))
             }
             other => panic!("{other:?}"),
         }
