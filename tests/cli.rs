@@ -197,36 +197,19 @@ fn tmp_signal(dir: &Path, name: &str, args: &[&str]) -> String {
 #[test]
 fn synth_is_deterministic_and_hits_its_level() {
     let dir = tempfile::tempdir().unwrap();
-    let a = tmp_signal(
-        dir.path(),
-        "a.wav",
-        &[
-            "grinder",
-            "--duration",
-            "2",
-            "--fs",
-            "10000",
-            "--seed",
-            "5",
-            "--ahv",
-            "3",
-        ],
-    );
-    let b = tmp_signal(
-        dir.path(),
-        "b.wav",
-        &[
-            "grinder",
-            "--duration",
-            "2",
-            "--fs",
-            "10000",
-            "--seed",
-            "5",
-            "--ahv",
-            "3",
-        ],
-    );
+    let args = [
+        "grinder",
+        "--duration",
+        "2",
+        "--fs",
+        "10000",
+        "--seed",
+        "5",
+        "--ahv",
+        "3",
+    ];
+    let a = tmp_signal(dir.path(), "a.wav", &args);
+    let b = tmp_signal(dir.path(), "b.wav", &args);
     assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
     // replay measures the a_hw that synth targeted
     let out = ok(&["replay", &a, "--glove", "bare", "--format", "json"]);

@@ -57,8 +57,9 @@ fn pct(c: Option<f64>) -> String {
     c.map_or_else(|| "-".into(), |c| format!("{c:+.1}"))
 }
 
-/// The per-tool table: tool, glove, site, a_w, change, A(8).
-fn tool_table(r: &BatchResult) -> Table {
+/// The per-tool table: tool, glove, site, a_w, change, A(8); `csv`: full precision and empty
+/// cells where the table shows "-".
+fn tool_table(r: &BatchResult, csv: bool) -> Table {
     let mut t = Table::new(&[
         ("tool", ""),
         ("glove", ""),
@@ -67,17 +68,33 @@ fn tool_table(r: &BatchResult) -> Table {
         ("change_vs_bare", "%"),
         ("a8", "m/s2"),
         ("a8_from", ""),
+        ("duration_h", "h"),
     ]);
     for tool in &r.tools {
         for row in &tool.results {
+            let (a_w, change, a8) = if csv {
+                (
+                    format!("{:.6e}", row.a_w_rms),
+                    row.change_vs_bare_pct
+                        .map_or_else(String::new, |c| format!("{c:.3}")),
+                    format!("{:.6e}", row.a8),
+                )
+            } else {
+                (
+                    sig(row.a_w_rms, 4),
+                    pct(row.change_vs_bare_pct),
+                    sig(row.a8, 3),
+                )
+            };
             t.push(vec![
                 tool.tool.clone(),
                 row.glove.clone(),
                 row.site.clone(),
-                sig(row.a_w_rms, 4),
-                pct(row.change_vs_bare_pct),
-                sig(row.a8, 3),
+                a_w,
+                change,
+                a8,
                 row.detail.a8_from.into(),
+                format!("{}", tool.duration_h),
             ]);
         }
     }
@@ -135,32 +152,7 @@ fn ranking_table(r: &BatchResult) -> Table {
 fn render(r: &BatchResult, format: Format) -> Result<String> {
     Ok(match format {
         Format::Json => output::json(r)?,
-        Format::Csv => {
-            let mut t = Table::new(&[
-                ("tool", ""),
-                ("glove", ""),
-                ("site", ""),
-                ("a_w_rms", ""),
-                ("change_vs_bare_pct", ""),
-                ("a8", ""),
-                ("duration_h", ""),
-            ]);
-            for tool in &r.tools {
-                for row in &tool.results {
-                    t.push(vec![
-                        tool.tool.clone(),
-                        row.glove.clone(),
-                        row.site.clone(),
-                        format!("{:.6e}", row.a_w_rms),
-                        row.change_vs_bare_pct
-                            .map_or_else(String::new, |c| format!("{c:.3}")),
-                        format!("{:.6e}", row.a8),
-                        format!("{}", tool.duration_h),
-                    ]);
-                }
-            }
-            t.render_csv()
-        }
+        Format::Csv => tool_table(r, true).render_csv(),
         f => {
             let heading = |s: &str| {
                 if f == Format::Markdown {
@@ -189,7 +181,7 @@ fn render(r: &BatchResult, format: Format) -> Result<String> {
             out.push_str(&heading(
                 "Per tool, glove and site (a8 for the tool's daily duration)",
             ));
-            out.push_str(&tool_table(r).render(f));
+            out.push_str(&tool_table(r, false).render(f));
             out.push_str(&heading(
                 if r.day.iter().all(|d| d.complete) {
                     "The day, all tools (A(8) at the handle is the compliance value)"
