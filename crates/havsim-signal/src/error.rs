@@ -225,8 +225,8 @@ pub enum SignalWarning {
         runs: u64,
     },
     /// |mean| > 10 % of the r.m.s. and > 0.5 m/s²: a DC offset (sensor offset, accelerometer
-    /// zero shift after shocks). W_h removes a steady offset, but the start-up step inflates
-    /// a_w unless `--settle` drops it; and it hints at a sensor problem.
+    /// zero shift after shocks). W_h removes a steady offset (and replay pre-rolls it, so it
+    /// causes no start-up step), but it hints at a sensor problem.
     DcOffset {
         /// Channel name.
         channel: String,
@@ -264,7 +264,7 @@ impl fmt::Display for SignalWarning {
             ),
             SignalWarning::DcOffset { channel, mean, rms } => write!(
                 f,
-                "channel \"{channel}\" has a DC offset of {mean:.3} m/s² (r.m.s. {rms:.3} m/s²): check the accelerometer (DC shift after shocks, cable, mounting); W_h removes a steady offset, but the model and filters start from rest, so drop the start-up step with --settle (e.g. --settle 1)"
+                "channel \"{channel}\" has a DC offset of {mean:.3} m/s² (r.m.s. {rms:.3} m/s²): check the accelerometer (DC shift after shocks, cable, mounting); havsim replay starts the model and filters in the offset's steady state and W_h removes a steady offset, but a drifting offset is a sensor fault"
             ),
             SignalWarning::SampleRateDrift {
                 nominal_hz,

@@ -15,6 +15,11 @@ use serde::Serialize;
 
 use crate::JobError;
 
+/// Seconds of pre-roll (the first block's mean held constant) before a recording with a DC
+/// offset: the slowest decay of model and filters is ~0.07 s, so after 1 s what is left of the
+/// offset's start-up step is below 1e-6 of it.
+pub const PREROLL_S: f64 = 1.0;
+
 /// Frames per block: large enough to amortise per-block work, small enough to stay in cache.
 pub const BLOCK_FRAMES: usize = 8192;
 
@@ -187,24 +192,45 @@ struct Producer<'a> {
     ch: usize,
     drive: usize,
     other_axes: Vec<usize>,
+    /// Frames of pre-roll still to send (see [`PREROLL_S`]).
+    preroll_left: usize,
+    /// Per channel, the value the pre-roll holds: the mean of the first block, m/s².
+    start: Vec<f64>,
+    /// The first block, read ahead to learn the first frame, not yet sent.
+    stashed: Option<usize>,
 }
 
 impl Producer<'_> {
     fn fill(&mut self, b: &mut Block) -> Result<bool, JobError> {
-        let n = self.source.read_frames(&mut self.frames)?;
-        b.n = n;
-        if n == 0 {
-            return Ok(false);
-        }
         let ch = self.ch;
-        for (k, v) in b.u[..n].iter_mut().enumerate() {
-            *v = self.frames[k * ch + self.drive];
-        }
-        for (a, &c) in self.other_axes.iter().enumerate() {
-            for (k, v) in b.axes[a * n..(a + 1) * n].iter_mut().enumerate() {
-                *v = self.frames[k * ch + c];
+        let n = if self.preroll_left > 0 {
+            let n = self.preroll_left.min(BLOCK_FRAMES);
+            self.preroll_left -= n;
+            b.u[..n].fill(self.start[self.drive]);
+            for (a, &c) in self.other_axes.iter().enumerate() {
+                b.axes[a * n..(a + 1) * n].fill(self.start[c]);
             }
-        }
+            n
+        } else {
+            let n = match self.stashed.take() {
+                Some(n) => n,
+                None => self.source.read_frames(&mut self.frames)?,
+            };
+            if n == 0 {
+                b.n = 0;
+                return Ok(false);
+            }
+            for (k, v) in b.u[..n].iter_mut().enumerate() {
+                *v = self.frames[k * ch + self.drive];
+            }
+            for (a, &c) in self.other_axes.iter().enumerate() {
+                for (k, v) in b.axes[a * n..(a + 1) * n].iter_mut().enumerate() {
+                    *v = self.frames[k * ch + c];
+                }
+            }
+            n
+        };
+        b.n = n;
         if let Some(engine) = &mut self.engine {
             let rows = b.y.len() / BLOCK_FRAMES;
             engine.process(&b.u[..n], &mut b.y[..rows * n]);
@@ -363,11 +389,29 @@ pub fn replay(
                 .collect()
         })
         .unwrap_or_default();
+    // Read the first block ahead. A recording with a DC offset would hit model and filters,
+    // which start from rest, with a step; so they first run on the first block's mean, held
+    // constant (the pre-roll), and start in that steady state. By superposition only the
+    // offset's start-up step is removed; the meters skip the pre-roll.
+    let mut frames = vec![0.0; BLOCK_FRAMES * ch];
+    let first_n = source.read_frames(&mut frames)?;
+    let mut start = vec![0.0; ch];
+    for k in 0..first_n {
+        for (c, m) in start.iter_mut().enumerate() {
+            *m += frames[k * ch + c] / first_n as f64;
+        }
+    }
+    let preroll = if start.iter().any(|&m| m != 0.0) {
+        (PREROLL_S * fs).round() as usize
+    } else {
+        0
+    };
+    let meter_settle_s = opts.settle_s + preroll as f64 / fs;
     let mut consumer = Consumer {
-        bank: MeterBank::new(1 + rows.len(), fs, opts.settle_s, opts.bands)?,
+        bank: MeterBank::new(1 + rows.len(), fs, meter_settle_s, opts.bands)?,
         axis_meters: other_axes
             .iter()
-            .map(|_| meter(fs, opts.settle_s, false))
+            .map(|_| meter(fs, meter_settle_s, false))
             .collect::<Result<Vec<_>, _>>()?,
     };
     let new_block = || Block {
@@ -379,10 +423,13 @@ pub fn replay(
     let mut producer = Producer {
         source,
         engine,
-        frames: vec![0.0; BLOCK_FRAMES * ch],
+        frames,
         ch,
         drive: info.drive_channel,
         other_axes: other_axes.clone(),
+        preroll_left: preroll,
+        start,
+        stashed: Some(first_n),
     };
 
     let consumer = if opts.parallel {
@@ -803,6 +850,33 @@ mod tests {
                 .warnings
                 .iter()
                 .any(|w| w.contains("no W_h-weighted content"))
+        );
+    }
+
+    #[test]
+    fn a_dc_offset_does_not_inflate_a_w() {
+        // 4 m/s² at 125 Hz on a 10 m/s² offset, no --settle: the pre-roll starts model and
+        // filters in the offset's steady state, so a_w is the sine's alone at every site.
+        let models = load_models(None, &[]).unwrap();
+        let clean = multisine(10.0, &[(125.0, 4.0)]);
+        let offset: Vec<f64> = clean.iter().map(|x| x + 10.0).collect();
+        let mut a = MemorySource::mono("clean", FS, "z", clean).unwrap();
+        let mut b = MemorySource::mono("offset", FS, "z", offset).unwrap();
+        let ra = replay(&mut a, &models, &ReplayOptions::default()).unwrap();
+        let rb = replay(&mut b, &models, &ReplayOptions::default()).unwrap();
+        for (x, y) in ra.results.iter().zip(&rb.results) {
+            assert!(
+                (y.a_w_rms / x.a_w_rms - 1.0).abs() < 0.005,
+                "{} {}: {} vs {}",
+                x.glove,
+                x.site,
+                y.a_w_rms,
+                x.a_w_rms
+            );
+        }
+        assert!(
+            (rb.signal.duration_s - 10.0).abs() < 1e-9,
+            "the pre-roll is not part of the signal"
         );
     }
 
