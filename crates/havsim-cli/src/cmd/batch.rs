@@ -260,7 +260,7 @@ fn write_outputs(dir: &Path, r: &BatchResult, models: &[Model]) -> Result<Vec<Pa
             ]);
         }
         md.push_str(&format!(
-            "\n## Virtual ISO 10819-style glove test\n\n{}\n{}\n",
+            "\n## Virtual ISO 10819-style glove test\n\nAt the glove's inner surfaces: palm = z_tp (the standard's palm adapter), fingers = z_tf (beyond the standard).\n\n{}\n{}\n",
             t.render_markdown(),
             havsim::glove_test::GLOVE_TEST_NOTE
         ));
