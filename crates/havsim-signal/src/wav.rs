@@ -120,6 +120,9 @@ impl WavSource {
                     "32-bit float samples multiplied by the scale {s} (full scale 1.0)"
                 ));
             }
+            if unit != 1.0 {
+                notes.push("32-bit float samples in g (× 9.80665 m/s²)".into());
+            }
             s * unit
         } else {
             let Some(s) = opts.scale else {
