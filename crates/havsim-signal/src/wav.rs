@@ -304,10 +304,11 @@ fn container_bytes(path: &Path) -> Result<u16, SignalError> {
         _ => {}
     }
     // At most a few hundred chunks before "data"; give up quietly otherwise.
+    let mut container = 0;
     for _ in 0..1024 {
         let mut ch = [0u8; 8];
         if f.read_exact(&mut ch).is_err() {
-            return Ok(0);
+            return Ok(container);
         }
         let len = u32::from_le_bytes([ch[4], ch[5], ch[6], ch[7]]);
         match &ch[..4] {
@@ -335,17 +336,33 @@ fn container_bytes(path: &Path) -> Result<u16, SignalError> {
                         detail,
                     });
                 }
-                return Ok(align.checked_div(channels).unwrap_or(0));
+                container = align.checked_div(channels).unwrap_or(0);
+                // the rest of the fmt chunk (extensible headers), then on to "data"
+                if f.seek(SeekFrom::Current(len as i64 - 16 + (len & 1) as i64))
+                    .is_err()
+                {
+                    return Ok(container);
+                }
             }
-            b"data" => return Ok(0),
+            b"data" => {
+                if len == u32::MAX {
+                    return Err(SignalError::BadWav {
+                        path: path.into(),
+                        detail: "the header was never finalised (data size 0xFFFFFFFF): the recorder did not close the file; rewrite the header, e.g. `sox --ignore-length in.wav out.wav`".into(),
+                    });
+                }
+                return Ok(container);
+            }
             _ => {
-                if f.seek(SeekFrom::Current(len as i64)).is_err() {
-                    return Ok(0);
+                if f.seek(SeekFrom::Current(len as i64 + (len & 1) as i64))
+                    .is_err()
+                {
+                    return Ok(container);
                 }
             }
         }
     }
-    Ok(0)
+    Ok(container)
 }
 
 #[cfg(test)]
@@ -595,5 +612,28 @@ mod tests {
             s.read_frames(&mut [0.0; 2]),
             Err(SignalError::Usage(_))
         ));
+    }
+
+    #[test]
+    fn unfinalised_header_says_so() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("stream.wav");
+        let spec = hound::WavSpec {
+            channels: 1,
+            sample_rate: 10_000,
+            bits_per_sample: 16,
+            sample_format: hound::SampleFormat::Int,
+        };
+        let mut w = hound::WavWriter::create(&p, spec).unwrap();
+        for k in 0..1000 {
+            w.write_sample((k % 100) as i16).unwrap();
+        }
+        w.finalize().unwrap();
+        let mut bytes = std::fs::read(&p).unwrap();
+        let at = bytes.windows(4).position(|x| x == b"data").unwrap();
+        bytes[at + 4..at + 8].copy_from_slice(&u32::MAX.to_le_bytes());
+        std::fs::write(&p, &bytes).unwrap();
+        let e = open(&p, &scaled(100.0)).err().unwrap();
+        assert!(e.to_string().contains("never finalised"), "{e}");
     }
 }
