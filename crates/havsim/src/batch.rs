@@ -182,6 +182,7 @@ fn run_on_current_pool(
         .flat_map(|t| (0..models.len()).map(move |m| (t, m)))
         .collect();
     let done = std::sync::atomic::AtomicUsize::new(0);
+    let plans = std::sync::Arc::new(crate::replay::PlanCache::default());
     let total = tasks.len();
     let outcomes: Vec<Result<ReplayResult, JobError>> = tasks
         .par_iter()
@@ -194,6 +195,7 @@ fn run_on_current_pool(
                 bands: true,
                 daily_hours: Some(tool.duration_h),
                 parallel: false,
+                plans: Some(plans.clone()),
             };
             let r = open_source(tool)
                 .and_then(|mut src| replay(&mut src, std::slice::from_ref(&models[m]), &opts));

@@ -39,6 +39,45 @@ pub struct ReplayOptions {
     /// Read and simulate on one thread while another meters (two cores); results are
     /// identical either way.
     pub parallel: bool,
+    /// Plans shared between replays (a batch plans each model once per sample rate).
+    pub plans: Option<std::sync::Arc<PlanCache>>,
+}
+
+/// Planned fused simulators, keyed by the models' names, their sites and the sample rate:
+/// planning (matrix exponentials, modal form, band-correction fit) costs milliseconds per
+/// model, so a batch of many short clips plans each model once. Model names are unique within
+/// a job ([`crate::models::load_models`] checks), which makes them a sound key there.
+#[derive(Debug, Default)]
+pub struct PlanCache {
+    plans: std::sync::Mutex<Vec<(String, MultiSimulator)>>,
+}
+
+impl PlanCache {
+    fn get_or_plan(
+        &self,
+        spec: &[(&Model, &[Site])],
+        fs: f64,
+    ) -> Result<MultiSimulator, havsim_sim::SimError> {
+        let mut key = format!("{:x}", fs.to_bits());
+        for (m, sites) in spec {
+            key.push('|');
+            key.push_str(&m.name);
+            for s in *sites {
+                key.push(',');
+                key.push_str(s.as_str());
+            }
+        }
+        if let Ok(plans) = self.plans.lock()
+            && let Some((_, m)) = plans.iter().find(|(k, _)| *k == key)
+        {
+            return Ok(m.clone());
+        }
+        let m = MultiSimulator::new(spec, fs)?;
+        if let Ok(mut plans) = self.plans.lock() {
+            plans.push((key, m.clone()));
+        }
+        Ok(m)
+    }
 }
 
 impl Default for ReplayOptions {
@@ -50,6 +89,7 @@ impl Default for ReplayOptions {
             bands: false,
             daily_hours: None,
             parallel: true,
+            plans: None,
         }
     }
 }
@@ -357,7 +397,11 @@ pub fn replay(
             .iter()
             .map(|(i, s)| (&models[*i], s.as_slice()))
             .collect();
-        match MultiSimulator::new(&spec, fs) {
+        let planned = match &opts.plans {
+            Some(cache) => cache.get_or_plan(&spec, fs),
+            None => MultiSimulator::new(&spec, fs),
+        };
+        match planned {
             Ok(m) => {
                 for w in m.warnings() {
                     push_warning(w.clone(), &mut warnings);
@@ -878,6 +922,31 @@ mod tests {
             (rb.signal.duration_s - 10.0).abs() < 1e-9,
             "the pre-roll is not part of the signal"
         );
+    }
+
+    #[test]
+    fn a_shared_plan_gives_the_same_results() {
+        let models = load_models(None, &[]).unwrap();
+        let cache = std::sync::Arc::new(PlanCache::default());
+        let opts = ReplayOptions {
+            settle_s: 1.0,
+            plans: Some(cache.clone()),
+            ..ReplayOptions::default()
+        };
+        let first = run(&models, &opts);
+        let second = run(&models, &opts); // from the cache
+        assert_eq!(first, second);
+        assert_eq!(
+            first,
+            run(
+                &models,
+                &ReplayOptions {
+                    plans: None,
+                    ..opts
+                }
+            )
+        );
+        assert_eq!(cache.plans.lock().unwrap().len(), 1);
     }
 
     #[test]

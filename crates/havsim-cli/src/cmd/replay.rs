@@ -62,6 +62,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         bands: a.bands || a.plot.is_some(),
         daily_hours: a.daily_hours,
         parallel: true,
+        plans: None,
     };
     let r = replay(&mut src, &models, &opts)
         .with_context(|| format!("replaying {}", a.signal.display()))?;
