@@ -578,4 +578,10 @@ fn batch_and_replay_take_a_user_model_file() {
     let a: f64 = palm(&out, 3).parse().unwrap();
     let b: f64 = palm(&mine, 2).parse().unwrap();
     assert!((a - b).abs() < 1e-9 * b, "batch {a} vs replay {b}");
+    let json = ok(&["batch", scen.to_str().unwrap(), "--format", "json"]);
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert!(
+        v["model"].as_str().unwrap().contains("arm.toml"),
+        "the report names the model file"
+    );
 }

@@ -338,9 +338,7 @@ fn container_bytes(path: &Path) -> Result<u16, SignalError> {
                 }
                 container = align.checked_div(channels).unwrap_or(0);
                 // the rest of the fmt chunk (extensible headers), then on to "data"
-                if f.seek(SeekFrom::Current(len as i64 - 16 + (len & 1) as i64))
-                    .is_err()
-                {
+                if f.seek(SeekFrom::Current(len as i64 - 16)).is_err() {
                     return Ok(container);
                 }
             }
@@ -354,9 +352,7 @@ fn container_bytes(path: &Path) -> Result<u16, SignalError> {
                 return Ok(container);
             }
             _ => {
-                if f.seek(SeekFrom::Current(len as i64 + (len & 1) as i64))
-                    .is_err()
-                {
+                if f.seek(SeekFrom::Current(len as i64)).is_err() {
                     return Ok(container);
                 }
             }

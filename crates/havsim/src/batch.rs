@@ -105,6 +105,8 @@ pub struct BatchResult {
     pub day: Vec<DayRow>,
     /// Tools (or tool × glove) that failed; the others are complete.
     pub failures: Vec<ToolFailure>,
+    /// The model: its file, or the built-in one.
+    pub model: String,
     /// What the numbers are.
     pub note: String,
 }
@@ -363,6 +365,14 @@ fn assemble(
         tools,
         day,
         failures,
+        model: match &scenario.model {
+            Some(p) => format!(
+                "{} ({})",
+                models.first().map_or("", |m| m.model_name.as_str()),
+                p.display()
+            ),
+            None => "built-in bent-arm (Sabu et al. 2022)".to_string(),
+        },
         note: crate::replay::MODEL_ESTIMATE_NOTE.to_string(),
     }
 }

@@ -15,9 +15,9 @@ use serde::Serialize;
 
 use crate::JobError;
 
-/// Seconds of pre-roll (the first block's mean held constant) before a recording with a DC
-/// offset: the slowest decay of model and filters is ~0.07 s, so after 1 s what is left of the
-/// offset's start-up step is below 1e-6 of it.
+/// Seconds of pre-roll (the first frame held constant) before a recording with a DC offset:
+/// the slowest decay of model and filters is ~0.07 s, so after 1 s what is left of the
+/// start-up step is below 1e-6 of it.
 pub const PREROLL_S: f64 = 1.0;
 
 /// Frames per block: large enough to amortise per-block work, small enough to stay in cache.
@@ -234,7 +234,7 @@ struct Producer<'a> {
     other_axes: Vec<usize>,
     /// Frames of pre-roll still to send (see [`PREROLL_S`]).
     preroll_left: usize,
-    /// Per channel, the value the pre-roll holds: the mean of the first block, m/s².
+    /// Per channel, the value the pre-roll holds: the first frame, m/s².
     start: Vec<f64>,
     /// The first block, read ahead to learn the first frame, not yet sent.
     stashed: Option<usize>,
@@ -433,19 +433,27 @@ pub fn replay(
                 .collect()
         })
         .unwrap_or_default();
-    // Read the first block ahead. A recording with a DC offset would hit model and filters,
-    // which start from rest, with a step; so they first run on the first block's mean, held
-    // constant (the pre-roll), and start in that steady state. By superposition only the
-    // offset's start-up step is removed; the meters skip the pre-roll.
+    // Read the first block ahead. A recording with a DC offset (the first block's mean above
+    // the DC-offset warning's threshold) would hit model and filters, which start from rest,
+    // with a step. Then they first run on the first frame held constant (the pre-roll), as
+    // scipy's lfilter_zi·x[0] does, and start in that steady state with no step at t = 0; the
+    // meters skip the pre-roll. Recordings without an offset start from rest, as before.
     let mut frames = vec![0.0; BLOCK_FRAMES * ch];
     let first_n = source.read_frames(&mut frames)?;
-    let mut start = vec![0.0; ch];
-    for k in 0..first_n {
-        for (c, m) in start.iter_mut().enumerate() {
-            *m += frames[k * ch + c] / first_n as f64;
+    let offset = (0..ch).any(|c| {
+        let (mut sum, mut sum2) = (0.0, 0.0);
+        for k in 0..first_n {
+            let x = frames[k * ch + c];
+            sum += x;
+            sum2 += x * x;
         }
-    }
-    let preroll = if start.iter().any(|&m| m != 0.0) {
+        let n = first_n.max(1) as f64;
+        let (mean, rms) = (sum / n, (sum2 / n).sqrt());
+        mean.abs() > havsim_signal::DC_OFFSET_MIN_MS2
+            && mean.abs() > havsim_signal::DC_OFFSET_FRACTION_OF_RMS * rms
+    });
+    let start: Vec<f64> = frames[..ch].to_vec();
+    let preroll = if first_n > 0 && offset {
         (PREROLL_S * fs).round() as usize
     } else {
         0
@@ -535,7 +543,12 @@ pub fn replay(
             info.source, report.duration_s, opts.settle_s
         )));
     }
-    if handle.a_w_rms == 0.0 {
+    let drive_rms = report
+        .channels
+        .get(info.drive_channel)
+        .map_or(0.0, |c| c.rms);
+    let silent = handle.a_w_rms <= 1e-9 * drive_rms || handle.a_w_rms == 0.0;
+    if silent {
         push_warning(
             "the handle signal has no W_h-weighted content (a_w = 0): transmissibility and changes are undefined (shown as -); is this the right channel and file?".into(),
             &mut warnings,
@@ -604,26 +617,14 @@ pub fn replay(
             .map(|r| metrics[1 + r].a_w_rms)
     };
     let mut results = Vec::new();
+    // a silent handle leaves ratios undefined (shown as "-"), not huge
+    let reference = if silent { 0.0 } else { handle.a_w_rms };
     if plans.is_empty() {
-        results.push(site_row(
-            "-",
-            "handle",
-            handle,
-            handle.a_w_rms,
-            None,
-            a8(a_hv),
-        ));
+        results.push(site_row("-", "handle", handle, reference, None, a8(a_hv)));
     }
     for (i, _) in &plans {
         let name = &models[*i].name;
-        results.push(site_row(
-            name,
-            "handle",
-            handle,
-            handle.a_w_rms,
-            None,
-            a8(a_hv),
-        ));
+        results.push(site_row(name, "handle", handle, reference, None, a8(a_hv)));
         for (r, &(m, site)) in rows.iter().enumerate() {
             if m != *i {
                 continue;
@@ -634,8 +635,8 @@ pub fn replay(
                 name,
                 site.as_str(),
                 mm,
-                handle.a_w_rms,
-                change,
+                reference,
+                change.filter(|_| !silent),
                 a8(mm.a_w_rms),
             ));
         }

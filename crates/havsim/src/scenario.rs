@@ -134,7 +134,8 @@ struct RawTool {
     axis_factor: Option<f64>,
 }
 
-/// `a/b/../c` → `a/c`, lexically (no file system access), so reports show plain paths.
+/// `a/b/../c` → `a/c`, so reports show plain paths; but only where `a/b` is not a symbolic
+/// link, because `link/..` is the link target's parent, not `a`.
 fn normalize(p: &Path) -> PathBuf {
     use std::path::Component;
     let mut out = PathBuf::new();
@@ -142,7 +143,9 @@ fn normalize(p: &Path) -> PathBuf {
         match c {
             Component::CurDir => {}
             Component::ParentDir
-                if matches!(out.components().next_back(), Some(Component::Normal(_))) =>
+                if matches!(out.components().next_back(), Some(Component::Normal(_)))
+                    && !std::fs::symlink_metadata(&out)
+                        .is_ok_and(|m| m.file_type().is_symlink()) =>
             {
                 out.pop();
             }
@@ -398,7 +401,7 @@ impl Scenario {
             return Err(err(
                 None,
                 format!(
-                    "the tools add up to {total_h} h, more than a day (24 h): check the durations"
+                    "the tools add up to {total_h:.2} h, more than a day (24 h): check the durations"
                 ),
             ));
         }
@@ -559,6 +562,25 @@ mod tests {
         );
         let (line, msg) = err_at(&text);
         assert!(line.is_some() && msg.contains("angle grinder"), "{msg}");
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn paths_through_a_symlinked_folder_stay_right() {
+        let dir = std::env::temp_dir().join(format!("havsim-scen-{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("real/deep")).unwrap();
+        let link = dir.join("lnk");
+        let _ = std::fs::remove_file(&link);
+        std::os::unix::fs::symlink(dir.join("real/deep"), &link).unwrap();
+        let s = Scenario::parse(WORKSHOP, &link.join("day.toml")).unwrap();
+        // lnk/../signals is real/signals, not dir/signals: the `..` after a link is kept
+        match &s.tools[0].source {
+            ToolSource::File { path, .. } => assert_eq!(path, &link.join("../signals/grinder.wav")),
+            other => panic!("{other:?}"),
+        }
+        let plain = Scenario::parse(WORKSHOP, &dir.join("real/deep/day.toml")).unwrap();
+        assert_eq!(plain.out, Some(dir.join("real/results/workshop")));
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

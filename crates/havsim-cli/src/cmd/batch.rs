@@ -163,13 +163,17 @@ fn render(r: &BatchResult, format: Format) -> Result<String> {
             };
             let mut out = String::new();
             if f == Format::Markdown {
-                out.push_str(&format!("# Batch glove evaluation: {}\n", r.scenario));
+                out.push_str(&format!(
+                    "# Batch glove evaluation: {}\n\nModel: {}\n",
+                    r.scenario, r.model
+                ));
             } else {
                 out.push_str(&format!(
-                    "scenario {}: {} tools x {} gloves\n",
+                    "scenario {}: {} tools x {} gloves, model {}\n",
                     r.scenario,
                     r.tools.len() + r.failures.iter().filter(|x| x.glove.is_none()).count(),
-                    r.gloves.len()
+                    r.gloves.len(),
+                    r.model
                 ));
             }
             out.push_str(&heading("Tools"));
@@ -350,8 +354,10 @@ pub fn run(a: Args) -> Result<ExitCode> {
     if let Some(i) = a.integrator {
         scenario.integrator = i;
     }
-    let model_file = a.model.clone().or(scenario.model.clone());
-    let models = havsim::models::load_models(model_file.as_deref(), &scenario.gloves)?;
+    if a.model.is_some() {
+        scenario.model = a.model.clone();
+    }
+    let models = havsim::models::load_models(scenario.model.as_deref(), &scenario.gloves)?;
     let total = scenario.tools.len() * models.len();
     let bar = if std::io::stderr().is_terminal() {
         let b = indicatif::ProgressBar::new(total as u64);
