@@ -329,18 +329,8 @@ impl CsvSource {
             let q0 = src.ahead[2].max(src.ahead[(rows - 1) * stride + 2]);
             let span = t1 - t0;
             if span <= 0.0 {
-                // Name the first line where the time does not increase.
-                for r in 1..rows {
-                    let (tp, t) = (src.ahead[(r - 1) * stride + 1], src.ahead[r * stride + 1]);
-                    if t <= tp {
-                        return Err(SignalError::TimeNotIncreasing {
-                            path: path.into(),
-                            line: src.ahead[r * stride] as u64,
-                            time_s: t,
-                            previous_s: tp,
-                        });
-                    }
-                }
+                // Unreachable after the time-order check above (which names the line); kept
+                // as a guard rather than a panic.
                 return Err(SignalError::BadCsv {
                     path: path.into(),
                     line: None,
