@@ -1,6 +1,7 @@
 //! `havsim`: hand-arm vibration simulator. A thin shell over the `havsim` jobs crate.
 
 mod cmd;
+mod outdir;
 mod output;
 mod plot;
 
@@ -41,6 +42,7 @@ enum Command {
 
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
+    output::remove_outputs_on_signal();
     let result = match cli.command {
         Command::Transmissibility(a) => cmd::transmissibility::run(a),
         Command::Model(a) => cmd::model::run(a),

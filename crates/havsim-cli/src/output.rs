@@ -61,6 +61,29 @@ impl Table {
 
     /// Aligned columns: text left, numbers right; units in brackets after the names.
     pub fn render_text(&self) -> String {
+        let clean;
+        let this = if self
+            .rows
+            .iter()
+            .flatten()
+            .any(|c| c.chars().any(char::is_control))
+        {
+            clean = Table {
+                rows: self
+                    .rows
+                    .iter()
+                    .map(|r| r.iter().map(|c| plain_text(c)).collect())
+                    .collect(),
+                ..self.clone()
+            };
+            &clean
+        } else {
+            self
+        };
+        this.render_text_clean()
+    }
+
+    fn render_text_clean(&self) -> String {
         let head = self.headers('[', ']');
         let n = head.len();
         let mut width: Vec<usize> = head.iter().map(|h| h.chars().count()).collect();
@@ -136,7 +159,8 @@ impl Table {
             vec!["---"; head.len()].join("|")
         );
         for r in &self.rows {
-            out.push_str(&format!("| {} |\n", r.join(" | ")));
+            let cells: Vec<String> = r.iter().map(|c| md_text(c)).collect();
+            out.push_str(&format!("| {} |\n", cells.join(" | ")));
         }
         out
     }
@@ -151,12 +175,86 @@ impl Table {
     }
 }
 
-fn csv_cell(c: &str) -> String {
-    if c.contains([',', '"', '\n']) {
-        format!("\"{}\"", c.replace('"', "\"\""))
+/// One CSV cell: quoted when it holds a comma, quote, CR or LF (RFC 4180); text that a
+/// spreadsheet would run as a formula (starting with `=`, `+`, `-`, `@`, tab or CR) gets a
+/// leading `'`, as OWASP recommends. Numbers (`-2.9`, `1e-5`) and the missing-value dash stay
+/// as they are, so the columns still read as numbers.
+pub fn csv_cell(c: &str) -> String {
+    let formula =
+        c.starts_with(['=', '+', '-', '@', '\t', '\r']) && c != "-" && c.parse::<f64>().is_err();
+    let c = if formula {
+        format!("'{c}")
     } else {
         c.to_string()
+    };
+    if c.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", c.replace('"', "\"\""))
+    } else {
+        c
     }
+}
+
+/// Text for a Markdown document (a table cell, a heading, a list item): HTML special
+/// characters as entities, Markdown's own punctuation backslash-escaped, line breaks as
+/// spaces, so a name can neither inject markup nor break the table.
+pub fn md_text(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for ch in s.chars() {
+        match ch {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '|' | '\\' | '`' | '*' | '_' | '[' | ']' | '#' | '~' => {
+                out.push('\\');
+                out.push(ch);
+            }
+            '\n' | '\r' | '\t' => out.push(' '),
+            c if c.is_control() => out.push_str(&format!("\\u{{{:x}}}", c as u32)),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// Text for a terminal: control characters (line breaks, escape sequences) shown as `\u{..}`
+/// escapes, so a name cannot break a table's lines or drive the terminal.
+pub fn plain_text(s: &str) -> String {
+    if !s.chars().any(char::is_control) {
+        return s.to_string();
+    }
+    s.chars()
+        .map(|c| {
+            if c.is_control() {
+                format!("\\u{{{:x}}}", c as u32)
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
+}
+
+/// An error message for a report file: its first line, with everything from the first to the
+/// last double quote (the quoted excerpts, which may be a file's content, quotes inside them
+/// included) replaced by `"…"`, at most 300 characters. The full message goes to stderr only,
+/// so a scenario cannot copy a system file's lines into a report.
+pub fn report_error(msg: &str) -> String {
+    let line = msg.lines().next().unwrap_or("");
+    let out = match (line.find('"'), line.rfind('"')) {
+        (Some(a), Some(b)) if b > a => format!("{}\"…\"{}", &line[..a], &line[b + 1..]),
+        (Some(a), _) => format!("{}\"…", &line[..a]),
+        _ => line.to_string(),
+    };
+    excerpt(&out, 300)
+}
+
+/// At most `max` characters of `s` on one line, control characters escaped, `…` where cut:
+/// what an error message may quote of a file's content.
+pub fn excerpt(s: &str, max: usize) -> String {
+    let mut out = plain_text(s);
+    if out.chars().count() > max {
+        out = out.chars().take(max).collect::<String>() + "…";
+    }
+    out
 }
 
 /// A number with `sig` significant digits, plain notation where readable.
@@ -181,32 +279,34 @@ pub fn sig(x: f64, sig: usize) -> String {
     format!("{x:.decimals$}")
 }
 
-/// Writes `bytes` to `path` atomically: a temporary file in the same folder, then a rename, so
-/// an interrupted run never leaves a half-written file.
+/// Writes `bytes` to `path` atomically (see [`havsim_signal::write::write_atomic`]: exclusive,
+/// unpredictably named temporary file, fsync, rename), so an interrupted run never leaves a
+/// half-written file and a planted symlink is never followed.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = path
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "out".into());
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-    let result = (|| -> Result<()> {
-        let mut f = std::fs::File::create(&tmp)
-            .with_context(|| format!("cannot create {}", tmp.display()))?;
-        f.write_all(bytes)
-            .with_context(|| format!("cannot write {}", tmp.display()))?;
-        f.sync_all().ok();
-        std::fs::rename(&tmp, path)
-            .with_context(|| format!("cannot move the result into {}", path.display()))?;
-        Ok(())
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
+    havsim_signal::write::write_atomic(path, bytes)?;
+    Ok(())
+}
+
+/// On SIGINT, SIGTERM or SIGHUP: removes the temporary files, staging folders and lock files
+/// of the outputs being written, then exits with 128 + the signal number, as a shell expects.
+pub fn remove_outputs_on_signal() {
+    #[cfg(unix)]
+    {
+        use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+        match signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) {
+            Ok(mut signals) => {
+                std::thread::spawn(move || {
+                    if let Some(sig) = signals.forever().next() {
+                        havsim_signal::write::remove_pending_outputs();
+                        std::process::exit(128 + sig);
+                    }
+                });
+            }
+            Err(e) => eprintln!(
+                "havsim: warning: cannot install the signal handler ({e}): an interrupted run may leave temporary files"
+            ),
+        }
     }
-    result
 }
 
 /// Prints `text` to stdout; a closed pipe (`| head`) is not an error.
@@ -240,6 +340,58 @@ mod tests {
         assert_eq!(lines[0], "glove  freq_hz [Hz]");
         assert_eq!(lines[2], "bare             12");
         assert_eq!(t.render_csv(), "glove,freq_hz\nbare,12\n\"a,b\",1250\n");
+    }
+
+    #[test]
+    fn regression_formula_injection_in_csv() {
+        let mut t = Table::new(&[("tool", ""), ("change", "%")]);
+        for name in [
+            "=HYPERLINK(\"http://x\")",
+            "+1+1",
+            "-2+3",
+            "@SUM(A1)",
+            "a\rb",
+            "\tx",
+        ] {
+            t.push(vec![name.into(), "-2.9".into()]);
+        }
+        t.push(vec!["ok".into(), "-".into()]);
+        let csv = t.render_csv();
+        let lines: Vec<&str> = csv.split('\n').collect();
+        assert_eq!(lines[1], "\"'=HYPERLINK(\"\"http://x\"\")\",-2.9");
+        assert_eq!(lines[2], "'+1+1,-2.9");
+        assert_eq!(lines[3], "'-2+3,-2.9");
+        assert_eq!(lines[4], "'@SUM(A1),-2.9");
+        assert_eq!(lines[5], "\"a\rb\",-2.9", "a bare CR is quoted");
+        assert_eq!(lines[6], "'\tx,-2.9");
+        assert_eq!(lines[7], "ok,-");
+        assert_eq!(csv_cell("-1e-5"), "-1e-5");
+    }
+
+    #[test]
+    fn regression_markup_injection_in_reports() {
+        let mut t = Table::new(&[("tool", "")]);
+        t.push(vec!["a|b<script>x</script>\n## h".into()]);
+        let md = t.render_markdown();
+        assert_eq!(md.lines().count(), 3, "{md}");
+        assert!(
+            md.contains("a\\|b&lt;script&gt;x&lt;/script&gt; \\#\\# h"),
+            "{md}"
+        );
+        assert!(!md.contains("<script>"));
+        let text = t.render_text();
+        assert_eq!(text.lines().count(), 3, "{text}");
+        assert!(text.contains("\\u{a}"), "{text}");
+        assert_eq!(
+            report_error(
+                "/etc/x: line 2, column \"N=\"D 12\"\": \"dae\\\"mon\" is not a number\nmore"
+            ),
+            "/etc/x: line 2, column \"…\" is not a number"
+        );
+        assert_eq!(
+            excerpt("root:x:0:0:root:/root:/bin/bash\u{1b}[2J", 12),
+            "root:x:0:0:r…"
+        );
     }
 
     #[test]

@@ -1,20 +1,72 @@
 //! Atomic, streaming writers: 32-bit float WAV (m/s², one channel per series) and CSV (time
-//! column + named columns).
+//! column + named columns), and [`write_atomic`] for whole files (tables, reports, plots).
 //!
-//! Both write to a temporary file in the target's directory (`.NAME.PID.N.tmp`) and rename it
-//! over the target in `finish()`, after flushing it to disk. A writer dropped without
-//! `finish()` (an error, a panic, Ctrl-C unwinding) removes its temporary file and leaves the
-//! target untouched.
+//! Every output is written to a temporary file in the target's directory, created exclusively
+//! (`O_EXCL`: a planted file or symlink of the same name makes the creation fail instead of
+//! being followed) under an unpredictable name `.NAME.<random>.tmp`, flushed to disk and renamed
+//! over the target. A writer dropped without `finish()` (an error, a panic) removes its
+//! temporary file and leaves the target untouched. Live temporary files are kept in a process
+//! registry so that a signal handler (the CLI installs one for SIGINT, SIGTERM and SIGHUP) can
+//! remove them with [`remove_pending_outputs`] before the process exits.
 
 use std::fs::{self, File, OpenOptions};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
 
 use crate::error::SignalError;
 use crate::{SignalReport, SignalSource};
 
-static COUNTER: AtomicU64 = AtomicU64::new(0);
+/// Largest data chunk a WAV can describe: its RIFF and data sizes are 32-bit. Kept a little
+/// below 4 GiB so the header (hound writes up to 68 bytes) fits in the RIFF size too.
+pub const WAV_MAX_DATA_BYTES: u64 = u32::MAX as u64 - 1024;
+
+/// Paths of temporary files and folders being written, removed by [`remove_pending_outputs`].
+static PENDING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn pending() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    // A panic while holding the lock leaves plain data behind: keep using it.
+    PENDING.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Registers a temporary file, folder or lock file that must not outlive an interrupted run.
+pub fn register_pending(path: &Path) {
+    pending().push(path.to_path_buf());
+}
+
+/// Forgets a path registered with [`register_pending`] (it was committed or removed).
+pub fn unregister_pending(path: &Path) {
+    let mut v = pending();
+    if let Some(i) = v.iter().rposition(|p| p == path) {
+        v.swap_remove(i);
+    }
+}
+
+/// Removes every registered temporary file and folder; called from a signal handler thread
+/// before exiting, so an interrupted run leaves no debris and no half-written output.
+pub fn remove_pending_outputs() {
+    let v = std::mem::take(&mut *pending());
+    remove_paths(&v);
+}
+
+fn remove_paths(v: &[PathBuf]) {
+    for p in v.iter().rev() {
+        match fs::symlink_metadata(p) {
+            Ok(m) if m.is_dir() => {
+                let _ = fs::remove_dir_all(p);
+            }
+            Ok(_) => {
+                let _ = fs::remove_file(p);
+            }
+            Err(_) => {}
+        }
+    }
+}
+
+/// 64 unpredictable bits for temporary names (a local attacker cannot pre-plant them).
+pub fn random_suffix() -> String {
+    format!("{:016x}", rand::random::<u64>())
+}
 
 /// A temporary file next to the target, removed on drop unless committed.
 #[derive(Debug)]
@@ -38,11 +90,19 @@ impl TempFile {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
         };
-        loop {
-            let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-            let tmp = dir.join(format!(".{name}.{}.{n}.tmp", std::process::id()));
+        if fs::symlink_metadata(target).is_ok_and(|m| m.is_dir()) {
+            return Err(SignalError::Write {
+                path: target.into(),
+                detail: "it is a folder: give a file name".into(),
+            });
+        }
+        // Keep the whole name within the usual 255-byte limit.
+        let short: String = name.chars().take(100).collect();
+        for _ in 0..16 {
+            let tmp = dir.join(format!(".{short}.{}.tmp", random_suffix()));
             match OpenOptions::new().write(true).create_new(true).open(&tmp) {
                 Ok(f) => {
+                    register_pending(&tmp);
                     return Ok((
                         TempFile {
                             tmp,
@@ -56,23 +116,39 @@ impl TempFile {
                 Err(e) => {
                     return Err(SignalError::Write {
                         path: target.into(),
-                        detail: format!("cannot create a temporary file in {}: {e}", dir.display()),
+                        detail: format!(
+                            "cannot create a temporary file in {}: {e}; check that the folder exists and is writable",
+                            dir.display()
+                        ),
                     });
                 }
             }
         }
+        Err(SignalError::Write {
+            path: target.into(),
+            detail: format!(
+                "cannot create a temporary file in {}: 16 random names were all taken",
+                dir.display()
+            ),
+        })
     }
 
-    fn commit(&mut self) -> Result<(), SignalError> {
+    /// Flushes `file` (or, when the writer consumed it, the temporary file reopened) to disk
+    /// and renames it over the target.
+    fn commit(&mut self, file: Option<File>) -> Result<(), SignalError> {
         let werr = |e: std::io::Error| SignalError::Write {
             path: self.target.clone(),
             detail: e.to_string(),
         };
-        File::open(&self.tmp)
-            .and_then(|f| f.sync_all())
-            .map_err(werr)?;
+        match file {
+            Some(f) => f.sync_all().map_err(werr)?,
+            None => File::open(&self.tmp)
+                .and_then(|f| f.sync_all())
+                .map_err(werr)?,
+        }
         fs::rename(&self.tmp, &self.target).map_err(werr)?;
         self.committed = true;
+        unregister_pending(&self.tmp);
         Ok(())
     }
 }
@@ -81,8 +157,20 @@ impl Drop for TempFile {
     fn drop(&mut self) {
         if !self.committed {
             let _ = fs::remove_file(&self.tmp);
+            unregister_pending(&self.tmp);
         }
     }
+}
+
+/// Writes `bytes` to `path` atomically: an exclusive temporary file with an unpredictable name
+/// in the same folder, fsync, rename. An existing target is replaced whole or not at all.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SignalError> {
+    let (mut temp, mut file) = TempFile::create(path)?;
+    file.write_all(bytes).map_err(|e| SignalError::Write {
+        path: path.into(),
+        detail: e.to_string(),
+    })?;
+    temp.commit(Some(file))
 }
 
 fn check_finite(path: &Path, frame: u64, channels: usize, data: &[f64]) -> Result<(), SignalError> {
@@ -123,6 +211,17 @@ impl WavWriter {
     /// Starts writing `path` with `channels` channels at `sample_rate_hz` (a whole number of
     /// Hz: WAV stores an integer rate).
     pub fn create(path: &Path, sample_rate_hz: f64, channels: usize) -> Result<Self, SignalError> {
+        Self::create_sized(path, sample_rate_hz, channels, None)
+    }
+
+    /// As [`WavWriter::create`], refusing before anything is written when `frames` (if known)
+    /// would not fit in a WAV file (4 GiB of data: 32-bit sizes in the header).
+    pub fn create_sized(
+        path: &Path,
+        sample_rate_hz: f64,
+        channels: usize,
+        frames: Option<u64>,
+    ) -> Result<Self, SignalError> {
         let bad = |detail: String| SignalError::Write {
             path: path.into(),
             detail,
@@ -135,6 +234,12 @@ impl WavWriter {
             return Err(bad(format!(
                 "sample rate {sample_rate_hz} Hz: WAV stores a whole number of Hz; resample or write CSV"
             )));
+        }
+        if let Some(n) = frames {
+            let bytes = n.saturating_mul(channels as u64 * 4);
+            if bytes > WAV_MAX_DATA_BYTES {
+                return Err(bad(too_big_for_wav(bytes, channels)));
+            }
         }
         let (temp, file) = TempFile::create(path)?;
         let spec = hound::WavSpec {
@@ -164,6 +269,13 @@ impl WavWriter {
             )));
         }
         check_finite(&path, self.frames, self.channels, data)?;
+        let after = (self.frames + (data.len() / self.channels) as u64) * self.channels as u64 * 4;
+        if after > WAV_MAX_DATA_BYTES {
+            return Err(SignalError::Write {
+                path,
+                detail: too_big_for_wav(after, self.channels),
+            });
+        }
         let w = self
             .writer
             .as_mut()
@@ -192,8 +304,15 @@ impl WavWriter {
                 detail: e.to_string(),
             })?;
         }
-        self.temp.commit()
+        self.temp.commit(None)
     }
+}
+
+fn too_big_for_wav(bytes: u64, channels: usize) -> String {
+    format!(
+        "{:.2} GB of samples ({channels} channels of 32-bit float) exceed the 4 GiB a WAV header can describe; write CSV instead (-o NAME.csv), fewer channels, or a shorter signal",
+        bytes as f64 / 1e9
+    )
 }
 
 /// Streaming CSV writer: a `# sample_rate_hz = ...` comment, a header `time_s,NAME...`, then
@@ -281,12 +400,13 @@ impl CsvWriter {
     }
 
     /// Flushes to disk and renames the file over the target.
-    pub fn finish(mut self) -> Result<(), SignalError> {
-        self.out.flush().map_err(|e| SignalError::Write {
-            path: self.temp.target.clone(),
-            detail: e.to_string(),
+    pub fn finish(self) -> Result<(), SignalError> {
+        let CsvWriter { mut temp, out, .. } = self;
+        let file = out.into_inner().map_err(|e| SignalError::Write {
+            path: temp.target.clone(),
+            detail: e.error().to_string(),
         })?;
-        self.temp.commit()
+        temp.commit(Some(file))
     }
 }
 
@@ -326,7 +446,7 @@ pub fn write_source(
     let mut buf = vec![0.0; 4096 * c.max(1)];
     match format {
         Format::Wav => {
-            let mut w = WavWriter::create(path, info.sample_rate_hz, c)?;
+            let mut w = WavWriter::create_sized(path, info.sample_rate_hz, c, info.frames)?;
             loop {
                 let n = source.read_frames(&mut buf)?;
                 if n == 0 {
@@ -470,5 +590,91 @@ mod tests {
         let missing = d.path().join("no/such/dir/x.csv");
         let e = CsvWriter::create(&missing, 20_000.0, &["z"]).unwrap_err();
         assert!(matches!(e, SignalError::Write { .. }), "{e}");
+    }
+
+    #[test]
+    fn regression_temp_file_symlink_attack() {
+        // A link planted where the old writer put its temporary file (`.NAME.PID.tmp`,
+        // `.NAME.PID.N.tmp`) must neither be followed nor truncate its victim.
+        let d = tempfile::tempdir().unwrap();
+        let victim = d.path().join("victim.txt");
+        fs::write(&victim, "precious").unwrap();
+        let pid = std::process::id();
+        for n in 0..4 {
+            let _ = std::os::unix::fs::symlink(
+                &victim,
+                d.path().join(format!(".report.md.{pid}.{n}.tmp")),
+            );
+        }
+        std::os::unix::fs::symlink(&victim, d.path().join(format!(".report.md.{pid}.tmp")))
+            .unwrap();
+        let target = d.path().join("report.md");
+        write_atomic(&target, b"new report").unwrap();
+        assert_eq!(fs::read_to_string(&victim).unwrap(), "precious");
+        assert_eq!(fs::read_to_string(&target).unwrap(), "new report");
+        assert!(
+            !fs::symlink_metadata(&target)
+                .unwrap()
+                .file_type()
+                .is_symlink()
+        );
+        // Names are unpredictable: two temporaries for one target differ in more than a counter.
+        let (a, _fa) = TempFile::create(&target).unwrap();
+        let (b, _fb) = TempFile::create(&target).unwrap();
+        assert_ne!(a.tmp, b.tmp);
+        assert!(!a.tmp.to_string_lossy().contains(&pid.to_string()));
+    }
+
+    #[test]
+    fn regression_temp_files_removed_on_signal() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("big.csv");
+        let mut w = CsvWriter::create(&p, 20_000.0, &["z"]).unwrap();
+        w.write_frames(&[1.0, 2.0]).unwrap();
+        assert_eq!(dir_entries(d.path()).len(), 1, "one temporary file");
+        // What the CLI's SIGINT/SIGTERM handler does before exiting (limited to this test's
+        // folder: tests run in parallel in one process; tests/cli_outputs.rs kills a real run).
+        let mine: Vec<PathBuf> = pending()
+            .iter()
+            .filter(|p| p.starts_with(d.path()))
+            .cloned()
+            .collect();
+        assert_eq!(mine.len(), 1, "the temporary file is registered");
+        remove_paths(&mine);
+        assert!(
+            dir_entries(d.path()).is_empty(),
+            "{:?}",
+            dir_entries(d.path())
+        );
+        std::mem::forget(w);
+    }
+
+    #[test]
+    fn regression_wav_over_4gib_is_refused_before_writing() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("big.wav");
+        // synth grinder --duration 60000 --fs 20000: 1.2e9 frames x 1 channel x 4 bytes.
+        let e = WavWriter::create_sized(&p, 20_000.0, 1, Some(1_200_000_000))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("4 GiB") && e.contains("CSV"), "{e}");
+        assert!(dir_entries(d.path()).is_empty());
+        // Length unknown up front (simulate from a stream): refused at the frame that would
+        // overflow, and nothing is left behind.
+        let mut w = WavWriter::create(&p, 20_000.0, 16).unwrap();
+        w.frames = WAV_MAX_DATA_BYTES / 64;
+        let e = w.write_frames(&[0.0; 16]).unwrap_err().to_string();
+        assert!(e.contains("4 GiB"), "{e}");
+        drop(w);
+        assert!(dir_entries(d.path()).is_empty());
+        // Just under the limit is fine.
+        assert!(WavWriter::create_sized(&p, 20_000.0, 1, Some(1_000_000_000)).is_ok());
+    }
+
+    #[test]
+    fn writing_over_a_folder_is_an_error() {
+        let d = tempfile::tempdir().unwrap();
+        let e = write_atomic(d.path(), b"x").unwrap_err().to_string();
+        assert!(e.contains("folder"), "{e}");
     }
 }

@@ -1,15 +1,16 @@
 //! `havsim batch`.
 
 use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use havsim::batch::{BatchResult, run_batch};
 use havsim::response::{default_sweep, transmissibility};
 use havsim::scenario::Scenario;
 use havsim_model::Model;
 
+use crate::outdir::OutputDir;
 use crate::output::{self, Format, Table, sig};
 use crate::plot::{Panel, Series, grouped_bars, log_log_panels};
 
@@ -161,16 +162,25 @@ fn render(r: &BatchResult, format: Format) -> Result<String> {
                     format!("\n{s}\n")
                 }
             };
+            // Names and paths come from the user: escaped for the format.
+            let esc = |s: &str| {
+                if f == Format::Markdown {
+                    output::md_text(s)
+                } else {
+                    output::plain_text(s)
+                }
+            };
             let mut out = String::new();
             if f == Format::Markdown {
                 out.push_str(&format!(
                     "# Batch glove evaluation: {}\n\nModel: {}\n",
-                    r.scenario, r.model
+                    esc(&r.scenario),
+                    esc(&r.model)
                 ));
             } else {
                 out.push_str(&format!(
                     "scenario {}: {} tools x {} gloves, model {}\n",
-                    r.scenario,
+                    esc(&r.scenario),
                     r.tools.len() + r.failures.iter().filter(|x| x.glove.is_none()).count(),
                     r.gloves.len(),
                     r.model
@@ -180,7 +190,11 @@ fn render(r: &BatchResult, format: Format) -> Result<String> {
             for tool in &r.tools {
                 let line = super::signal_line(&tool.tool, &tool.signal);
                 let bullet = if f == Format::Markdown { "- " } else { "" };
-                out.push_str(&format!("{bullet}{line}; {} h a day\n", tool.duration_h));
+                out.push_str(&format!(
+                    "{bullet}{}; {} h a day\n",
+                    esc(&line),
+                    tool.duration_h
+                ));
             }
             out.push_str(&heading(
                 "Per tool, glove and site (a8 for the tool's daily duration)",
@@ -203,12 +217,12 @@ fn render(r: &BatchResult, format: Format) -> Result<String> {
                 for x in &r.failures {
                     out.push_str(&format!(
                         "- {}{}: {}\n",
-                        x.tool,
+                        esc(&x.tool),
                         x.glove
                             .as_ref()
-                            .map(|g| format!(" ({g})"))
+                            .map(|g| format!(" ({})", esc(g)))
                             .unwrap_or_default(),
-                        x.error
+                        esc(&output::report_error(&x.error))
                     ));
                 }
             }
@@ -218,16 +232,8 @@ fn render(r: &BatchResult, format: Format) -> Result<String> {
     })
 }
 
-fn write_outputs(dir: &Path, r: &BatchResult, models: &[Model]) -> Result<Vec<PathBuf>> {
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("cannot create the output folder {}", dir.display()))?;
-    let mut written = Vec::new();
-    let mut put = |name: &str, text: &str| -> Result<()> {
-        let p = dir.join(name);
-        output::write_atomic(&p, text.as_bytes())?;
-        written.push(p);
-        Ok(())
-    };
+fn write_outputs(out: &mut OutputDir, r: &BatchResult, models: &[Model]) -> Result<()> {
+    let mut put = |name: &str, text: &str| out.put(name, text.as_bytes());
     put("results.csv", &render(r, Format::Csv)?)?;
     put("results.json", &render(r, Format::Json)?)?;
     put("day.csv", &day_table(r, true).render_csv())?;
@@ -270,8 +276,18 @@ fn write_outputs(dir: &Path, r: &BatchResult, models: &[Model]) -> Result<Vec<Pa
         ));
     }
     md.push_str("\n## Plots\n\n![transmissibility](transmissibility.svg)\n\n");
-    for tool in &r.tools {
-        let s = slug(&tool.tool);
+    let mut plot_names = Vec::new();
+    for (i, tool) in r.tools.iter().enumerate() {
+        let s = match slug(&tool.tool) {
+            s if s.is_empty() => format!("tool-{}", i + 1),
+            s => s,
+        };
+        let spectra_name = out.unique_name(&format!("spectra-{s}"), "svg");
+        let bars_name = out.unique_name(&format!("bars-{s}"), "svg");
+        plot_names.push((spectra_name, bars_name));
+    }
+    let mut put = |name: &str, text: &str| out.put(name, text.as_bytes());
+    for (tool, (spectra_name, bars_name)) in r.tools.iter().zip(&plot_names) {
         let site_names: Vec<String> = {
             let mut v: Vec<String> = Vec::new();
             for row in &tool.results {
@@ -302,7 +318,7 @@ fn write_outputs(dir: &Path, r: &BatchResult, models: &[Model]) -> Result<Vec<Pa
             })
             .collect();
         put(
-            &format!("spectra-{s}.svg"),
+            spectra_name,
             &log_log_panels(
                 &format!("{}: one-third-octave spectra", tool.tool),
                 "band (Hz)",
@@ -329,7 +345,7 @@ fn write_outputs(dir: &Path, r: &BatchResult, models: &[Model]) -> Result<Vec<Pa
             })
             .collect();
         put(
-            &format!("bars-{s}.svg"),
+            bars_name,
             &grouped_bars(
                 &format!(
                     "{}: W_h-weighted r.m.s. per site (model estimate)",
@@ -341,12 +357,12 @@ fn write_outputs(dir: &Path, r: &BatchResult, models: &[Model]) -> Result<Vec<Pa
             )?,
         )?;
         md.push_str(&format!(
-            "### {}\n\n![a_w per site](bars-{s}.svg)\n\n![spectra](spectra-{s}.svg)\n\n",
-            tool.tool
+            "### {}\n\n![a_w per site]({bars_name})\n\n![spectra]({spectra_name})\n\n",
+            output::md_text(&tool.tool)
         ));
     }
     put("report.md", &md)?;
-    Ok(written)
+    Ok(())
 }
 
 pub fn run(a: Args) -> Result<ExitCode> {
@@ -376,6 +392,11 @@ pub fn run(a: Args) -> Result<ExitCode> {
             b.set_position(done as u64);
         }
     };
+    // The output folder is checked and locked before the computation, not after it.
+    let mut out_dir = match a.out.clone().or(scenario.out.clone()) {
+        Some(dir) => Some(OutputDir::prepare(&dir)?),
+        None => None,
+    };
     let r = run_batch(&scenario, &models, a.jobs, &progress)?;
     if let Some(b) = &bar {
         b.finish_and_clear();
@@ -396,9 +417,17 @@ pub fn run(a: Args) -> Result<ExitCode> {
             f.error
         );
     }
-    if let Some(dir) = a.out.clone().or(scenario.out.clone()) {
-        let files = write_outputs(&dir, &r, &models)?;
-        eprintln!("havsim: wrote {} files to {}", files.len(), dir.display());
+    // Files and stdout carry the errors without quoted excerpts of the input (stderr above
+    // has them in full).
+    let mut r = r;
+    for f in &mut r.failures {
+        f.error = output::report_error(&f.error);
+    }
+    if let Some(mut dir) = out_dir.take() {
+        write_outputs(&mut dir, &r, &models)?;
+        let shown = dir.path().display().to_string();
+        let files = dir.commit()?;
+        eprintln!("havsim: wrote {} files to {shown}", files.len());
     }
     output::print(&render(&r, a.format)?)?;
     Ok(if r.failures.is_empty() {

@@ -46,7 +46,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let name_refs: Vec<&str> = names.iter().map(String::as_str).collect();
     let (warnings, notes) = match super::output_format(&a.output)? {
         OutFormat::Wav => {
-            let mut w = WavWriter::create(&a.output, fs, names.len())?;
+            let frames = src.info().frames;
+            let mut w = WavWriter::create_sized(&a.output, fs, names.len(), frames)?;
             let (warn, _) = simulate(&mut src, &models, &sites, a.integrator, |f| {
                 w.write_frames(f).map_err(JobError::from)
             })?;
