@@ -162,6 +162,15 @@ impl Drop for TempFile {
     }
 }
 
+/// Checks, before a long computation, that `path` can be written: its folder exists and
+/// takes a new file (a probe created exclusively and removed at once), and it is not a folder.
+pub fn check_writable(path: &Path) -> Result<(), SignalError> {
+    let (temp, file) = TempFile::create(path)?;
+    drop(file);
+    drop(temp); // removes the probe
+    Ok(())
+}
+
 /// Writes `bytes` to `path` atomically: an exclusive temporary file with an unpredictable name
 /// in the same folder, fsync, rename. An existing target is replaced whole or not at all.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SignalError> {
@@ -236,10 +245,7 @@ impl WavWriter {
             )));
         }
         if let Some(n) = frames {
-            let bytes = n.saturating_mul(channels as u64 * 4);
-            if bytes > WAV_MAX_DATA_BYTES {
-                return Err(bad(too_big_for_wav(bytes, channels)));
-            }
+            check_wav_fits(path, n, channels)?;
         }
         let (temp, file) = TempFile::create(path)?;
         let spec = hound::WavSpec {
@@ -306,6 +312,19 @@ impl WavWriter {
         }
         self.temp.commit(None)
     }
+}
+
+/// Refuses `frames` × `channels` 32-bit samples that a WAV header cannot describe, before a
+/// long computation or any writing starts.
+pub fn check_wav_fits(path: &Path, frames: u64, channels: usize) -> Result<(), SignalError> {
+    let bytes = frames.saturating_mul(channels as u64 * 4);
+    if bytes > WAV_MAX_DATA_BYTES {
+        return Err(SignalError::Write {
+            path: path.into(),
+            detail: too_big_for_wav(bytes, channels),
+        });
+    }
+    Ok(())
 }
 
 fn too_big_for_wav(bytes: u64, channels: usize) -> String {
@@ -669,6 +688,16 @@ mod tests {
         assert!(dir_entries(d.path()).is_empty());
         // Just under the limit is fine.
         assert!(WavWriter::create_sized(&p, 20_000.0, 1, Some(1_000_000_000)).is_ok());
+    }
+
+    #[test]
+    fn regression_plot_path_checked_after_computing() {
+        let d = tempfile::tempdir().unwrap();
+        let e = check_writable(&d.path().join("missing/dir/p.svg")).unwrap_err().to_string();
+        assert!(e.contains("missing/dir") && e.contains("exists"), "{e}");
+        assert!(check_writable(&d.path().join("p.svg")).is_ok());
+        assert!(dir_entries(d.path()).is_empty(), "the probe is removed");
+        assert!(check_writable(d.path()).is_err());
     }
 
     #[test]

@@ -543,6 +543,7 @@ pub fn replay(
             info.source, report.duration_s, opts.settle_s
         )));
     }
+    check_evaluated_duration(handle.samples as f64 / fs, &info.source, opts.settle_s, &mut warnings)?;
     let drive_rms = report
         .channels
         .get(info.drive_channel)
@@ -648,6 +649,42 @@ pub fn replay(
         results,
         note: MODEL_ESTIMATE_NOTE.to_string(),
     })
+}
+
+/// Shortest evaluated time that gives an r.m.s. at all: one period of W_h's lowest
+/// one-third-octave band (6.3 Hz). Below it the value is meaningless and refused.
+pub const MIN_EVALUATED_S: f64 = 1.0 / 6.3;
+
+/// Below this the r.m.s. is uncertain and a warning says so: ISO 5349-2 advises against
+/// measurement samples shorter than 8 s (its low-frequency bands need the time).
+pub const SHORT_EVALUATED_S: f64 = 8.0;
+
+/// Refuses a record too short for any r.m.s., warns about one too short for a reliable one.
+fn check_evaluated_duration(
+    evaluated_s: f64,
+    source: &str,
+    settle_s: f64,
+    warnings: &mut Vec<String>,
+) -> Result<(), JobError> {
+    let after = if settle_s > 0.0 {
+        format!(" (after --settle {settle_s} s)")
+    } else {
+        String::new()
+    };
+    if evaluated_s < MIN_EVALUATED_S {
+        return Err(JobError::Invalid(format!(
+            "{source}: only {evaluated_s:.4} s left to evaluate{after}, less than one period of W_h's lowest band (6.3 Hz, {MIN_EVALUATED_S:.3} s): no meaningful r.m.s.; use a recording of at least {SHORT_EVALUATED_S} s"
+        )));
+    }
+    if evaluated_s < SHORT_EVALUATED_S {
+        let w = format!(
+            "only {evaluated_s:.2} s evaluated{after}: the r.m.s. of a record this short is uncertain, most at low frequency; ISO 5349-2 advises samples of at least {SHORT_EVALUATED_S} s"
+        );
+        if !warnings.contains(&w) {
+            warnings.push(w);
+        }
+    }
+    Ok(())
 }
 
 fn site_row(
@@ -965,5 +1002,31 @@ mod tests {
         )
         .unwrap_err();
         assert!(e.to_string().contains("nothing left to evaluate"), "{e}");
+    }
+
+    #[test]
+    fn regression_degenerate_records_print_numbers_without_a_warning() {
+        let models = load_models(None, &["bare".into()]).unwrap();
+        // A 10 ms record, and --settle leaving a handful of samples: refused.
+        for (dur, settle) in [(0.01, 0.0), (1.0, 0.999)] {
+            let mut src = MemorySource::mono("short", FS, "z", multisine(dur, &TONES)).unwrap();
+            let opts = ReplayOptions {
+                settle_s: settle,
+                ..ReplayOptions::default()
+            };
+            let e = replay(&mut src, &models, &opts).unwrap_err().to_string();
+            assert!(e.contains("no meaningful r.m.s."), "{e}");
+        }
+        // 2 s: a number, with a warning that says why it is uncertain.
+        let mut src = MemorySource::mono("short", FS, "z", multisine(2.0, &TONES)).unwrap();
+        let r = replay(&mut src, &models, &ReplayOptions::default()).unwrap();
+        assert!(
+            r.signal.warnings.iter().any(|w| w.contains("2.00 s evaluated") && w.contains("8 s")),
+            "{:?}",
+            r.signal.warnings
+        );
+        // 10 s: no such warning.
+        let r = run(&models, &ReplayOptions::default());
+        assert!(!r.signal.warnings.iter().any(|w| w.contains("evaluated")), "{:?}", r.signal.warnings);
     }
 }

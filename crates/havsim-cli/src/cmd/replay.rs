@@ -52,6 +52,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
     {
         anyhow::bail!("--daily-hours must be more than 0 and at most 24 h, not {h}");
     }
+    if let Some(p) = &a.plot {
+        havsim_signal::write::check_writable(p)?;
+    }
     let models = a.models.load()?;
     let sites = parse_sites(&a.sites, &[Site::Fingers, Site::Palm, Site::Forearm])?;
     let mut src = havsim_signal::open(&a.signal, &a.read.read_options()?)?;

@@ -62,8 +62,14 @@ pub fn run(a: Args) -> Result<ExitCode> {
     if let Some(r) = a.rpm {
         p.rpm = r;
     }
+    let format = super::output_format(&a.output)?;
+    havsim_signal::write::check_writable(&a.output)?;
+    if format == havsim_signal::write::Format::Wav {
+        // Before the measuring pass, which alone takes minutes for such lengths.
+        havsim_signal::write::check_wav_fits(&a.output, p.frames(), 1)?;
+    }
     let mut synth = Synth::new(profile, p)?;
-    let report = write_source(&mut synth, &a.output, super::output_format(&a.output)?)?;
+    let report = write_source(&mut synth, &a.output, format)?;
     for w in &report.warnings {
         eprintln!("havsim: warning: {w}");
     }

@@ -99,6 +99,9 @@ pub fn fig4_svg(
 }
 
 pub fn run(a: Args) -> Result<ExitCode> {
+    if let Some(p) = &a.plot {
+        havsim_signal::write::check_writable(p)?;
+    }
     let models = a.models.load()?;
     let sites = parse_sites(&a.sites, &[Site::Fingers, Site::Palm, Site::Forearm])?;
     let explicit = !a.freq.is_empty();
