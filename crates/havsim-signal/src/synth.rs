@@ -26,6 +26,16 @@ use crate::error::SignalError;
 use crate::stats::{Stats, check_sample_rate};
 use crate::{SignalInfo, SignalReport, SignalSource, frames_fit};
 
+/// Longest synthetic signal: a day.
+pub const MAX_SYNTH_DURATION_S: f64 = 86_400.0;
+/// Most samples of a synthetic signal (bounds the CPU a short command line can ask for).
+pub const MAX_SYNTH_FRAMES: u64 = 2_000_000_000;
+/// Smallest and largest r.m.s. level (m/s²): 32-bit float samples of the written file stay
+/// normal numbers well inside these.
+pub const MIN_SYNTH_LEVEL: f64 = 1e-6;
+/// See [`MIN_SYNTH_LEVEL`].
+pub const MAX_SYNTH_LEVEL: f64 = 1e5;
+
 const BUTTERWORTH_Q: f64 = std::f64::consts::FRAC_1_SQRT_2;
 
 /// A synthetic tool or test spectrum.
@@ -368,11 +378,24 @@ impl ProfileParams {
                 "at most 1 MHz (hand-arm vibration needs 10–50 kHz)".into(),
             );
         }
-        if !(self.duration_s.is_finite() && self.duration_s > 0.0 && self.duration_s <= 1e7) {
+        if !(self.duration_s.is_finite()
+            && self.duration_s > 0.0
+            && self.duration_s <= MAX_SYNTH_DURATION_S)
+        {
             return bad(
                 "duration_s",
                 self.duration_s,
-                "a duration in seconds > 0 (and ≤ 10^7)".into(),
+                format!("a duration in seconds > 0 and at most {MAX_SYNTH_DURATION_S} s (24 h)"),
+            );
+        }
+        if self.frames() > MAX_SYNTH_FRAMES {
+            return bad(
+                "duration_s",
+                self.duration_s,
+                format!(
+                    "at most {MAX_SYNTH_FRAMES} samples ({} requested at {fs} Hz): an 8-hour shift at 50 kHz is 1.44e9",
+                    self.frames()
+                ),
             );
         }
         if self.frames() == 0 {
@@ -391,9 +414,15 @@ impl ProfileParams {
         }
         for (name, v) in [("ahv", self.ahv), ("rms", self.rms)] {
             if let Some(v) = v
-                && !(v.is_finite() && v > 0.0)
+                && !(v.is_finite() && (MIN_SYNTH_LEVEL..=MAX_SYNTH_LEVEL).contains(&v))
             {
-                return bad(name, v, "an r.m.s. acceleration > 0 m/s²".into());
+                return bad(
+                    name,
+                    v,
+                    format!(
+                        "an r.m.s. acceleration from {MIN_SYNTH_LEVEL} to {MAX_SYNTH_LEVEL} m/s² (tools: about 0.5–50 m/s²; the written 32-bit samples must stay finite and non-zero)"
+                    ),
+                );
             }
         }
         if !(self.settle_s.is_finite() && self.settle_s >= 0.0 && self.settle_s < self.duration_s) {
@@ -987,6 +1016,35 @@ mod tests {
         other.seed = 2;
         let c = read_all(&mut Synth::new(p, other).unwrap()).unwrap().data;
         assert_ne!(a, c);
+    }
+
+    #[test]
+    fn regression_synth_accepts_absurd_lengths_and_levels() {
+        let p = Profile::Grinder;
+        let with = |f: &dyn Fn(&mut ProfileParams)| {
+            let mut q = short(p, 1.0);
+            f(&mut q);
+            Synth::new(p, q).err().map(|e| e.to_string())
+        };
+        // 1e7 s at 1 MHz (1e13 samples) was accepted and ran for hours.
+        let e = with(&|q| {
+            q.duration_s = 1e7;
+            q.sample_rate_hz = 1e6
+        })
+        .unwrap();
+        assert!(e.contains("24 h"), "{e}");
+        let e = with(&|q| {
+            q.duration_s = 80_000.0;
+            q.sample_rate_hz = 50_000.0
+        })
+        .unwrap();
+        assert!(e.contains("samples"), "{e}");
+        // --ahv 1e39 wrote ±Inf to f32, 1e-300 wrote zeros.
+        for v in [1e39, 1e-300] {
+            let e = with(&|q| q.ahv = Some(v)).unwrap();
+            assert!(e.contains("ahv") && e.contains("m/s²"), "{e}");
+        }
+        assert!(with(&|q| q.ahv = Some(40.0)).is_none());
     }
 
     #[test]
