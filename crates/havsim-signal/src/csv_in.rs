@@ -2,30 +2,99 @@
 //!
 //! Shape: optional comment lines starting with `#` (anywhere; before the header a line
 //! `# sample_rate_hz = 20000` or `# sample_rate_hz: 20000` gives the rate), one header row, then
-//! one row per sample. Delimiter `,`, `;` or tab (sniffed from the header). A time column named
-//! `time`, `time_s`, `t` (seconds) or `time_ms` (milliseconds), optionally followed by a unit in
-//! brackets, or a sample rate from the options or the comment. Every other column is an
-//! acceleration channel. Blank lines are skipped.
+//! one row per sample. Delimiter `,`, `;` or tab (sniffed from the header); decimal point or,
+//! with `;` / tab, decimal comma. A time column recognised by name (`time`, `t`, `Zeit`,
+//! `Temps`, `Tiempo`, `Timestamp` ..., with a unit `[ms]`, `(s)`, `_ms` ...) or chosen with
+//! [`ReadOptions::time_column`]; or a sample rate from the options or the comment. Every other
+//! column is an acceleration channel, with an optional unit in its header (`X [g]`). Blank
+//! lines are skipped. Lines are limited to [`crate::MAX_LINE_BYTES`].
 
-use std::fs::File;
-use std::io::{BufRead, BufReader, Read, Seek, SeekFrom};
+use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
 
 use crate::error::{SignalError, SignalWarning};
-use crate::stats::{Stats, check_sample_rate};
-use crate::{ReadOptions, SignalInfo, SignalReport, SignalSource, choose_channels, frames_fit};
+use crate::stats::{Stats, check_sample_rate_hint};
+use crate::{
+    Input, MAX_CHANNELS, MAX_LINE_BYTES, ReadOptions, SignalInfo, SignalReport, SignalSource,
+    TimeUnit, Units, UnitsSource, choose_channels, excerpt, frames_fit,
+};
 
 /// Rows read ahead at open to estimate the sample rate from the time column.
 const LOOKAHEAD_ROWS: usize = 1024;
+/// The first endpoint of the rate fit is the finest-printed time among this many first rows.
+const FIT_FIRST_ROWS: usize = 16;
 /// Relative tolerance on each time step, plus the resolution of the printed times (at most
 /// half a period).
 pub const CSV_STEP_TOLERANCE: f64 = 0.01;
+/// A stated rate and the time column must agree within this, relative (plus the resolution of
+/// the first and last printed times over the span).
+pub const RATE_AGREEMENT: f64 = 1e-3;
+
+/// Passes bytes through and fails when a line exceeds [`MAX_LINE_BYTES`], so the CSV parser's
+/// buffers never grow beyond that, whatever the file holds.
+struct LineLimit<R> {
+    inner: R,
+    /// Bytes since the last newline.
+    since: usize,
+    /// File line (1-based) of the byte read next.
+    line: u64,
+    /// The line found too long.
+    too_long: Option<u64>,
+}
+
+impl<R: Read> Read for LineLimit<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let cap = buf.len().min(1 << 16);
+        let n = self.inner.read(&mut buf[..cap])?;
+        let chunk = &buf[..n];
+        let mut newlines = 0u64;
+        let mut last = None;
+        for (i, &b) in chunk.iter().enumerate() {
+            if b == b'\n' {
+                if newlines == 0 && self.since + i > MAX_LINE_BYTES {
+                    return Err(self.fail());
+                }
+                newlines += 1;
+                last = Some(i);
+            }
+        }
+        match last {
+            Some(i) => {
+                self.line += newlines;
+                self.since = n - i - 1;
+            }
+            None => self.since += n,
+        }
+        if self.since > MAX_LINE_BYTES {
+            return Err(self.fail());
+        }
+        Ok(n)
+    }
+}
+
+impl<R> LineLimit<R> {
+    fn fail(&mut self) -> std::io::Error {
+        self.too_long = Some(self.line);
+        std::io::Error::other("line too long")
+    }
+}
+
+/// How the decimal separator of the numbers was settled.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Decimal {
+    /// No number with a separator seen yet (delimiter `;` or tab).
+    Unknown,
+    Point,
+    Comma,
+}
 
 /// A CSV recording read row by row with a fixed buffer.
 pub struct CsvSource {
     path: PathBuf,
-    reader: csv::Reader<BufReader<File>>,
+    reader: csv::Reader<LineLimit<BufReader<Input>>>,
     record: csv::ByteRecord,
+    /// Lines before the first line the CSV parser reads (comments and the header).
+    line_offset: u64,
     info: SignalInfo,
     /// Index of the time field, if any, and its factor to seconds.
     time_col: Option<(usize, f64)>,
@@ -33,14 +102,29 @@ pub struct CsvSource {
     chan_cols: Vec<usize>,
     headers: Vec<String>,
     gain: f64,
-    /// Rows read ahead: (line, time, values...) flattened with stride 2 + channels.
+    decimal: Decimal,
+    /// The decimal comma was recognised from the data (for the note).
+    comma_detected: bool,
+    /// Scratch for a number with a decimal comma, allocated once.
+    num: String,
+    /// Rows read ahead: (line, time, values...) flattened with stride 3 + channels.
     ahead: Vec<f64>,
     ahead_pos: usize,
     period_s: f64,
     prev_time: Option<(f64, f64)>, // (time, quantum)
-    first_time: Option<f64>,
-    last_time: f64,
+    /// Rate fit: the first endpoint (row index, time, quantum), chosen as the finest-printed of
+    /// the first rows ...
+    first_time: Option<(u64, f64, f64)>,
+    /// ... and the candidates for the last: the last row, and the last row printed at least
+    /// as finely as the first endpoint.
+    last_time: (u64, f64, f64),
+    last_fine: Option<(u64, f64, f64)>,
+    /// The first row, the other candidate for the first endpoint.
+    first_row: Option<(u64, f64, f64)>,
     rate_from_time: bool,
+    /// The rate given by the options or the comment, and where from.
+    stated: Option<(f64, &'static str)>,
+    end_checked: bool,
     stats: Stats,
     done: bool,
     /// Scratch row [line, time, quantum, values...], allocated once.
@@ -55,18 +139,55 @@ impl std::fmt::Debug for CsvSource {
     }
 }
 
-fn time_column(name: &str) -> Option<f64> {
-    let mut s = name.trim().to_ascii_lowercase();
-    let unit_ms = s.contains("(ms)") || s.contains("[ms]");
-    if let Some(i) = s.find(['(', '[']) {
-        s.truncate(i);
+/// Splits `Name [unit]`, `Name (unit)` into the name and the unit text.
+fn split_unit(name: &str) -> (&str, Option<&str>) {
+    let n = name.trim();
+    if let Some(i) = n.find(['(', '[']) {
+        let close = if n.as_bytes()[i] == b'(' { ')' } else { ']' };
+        let rest = &n[i + 1..];
+        let unit = match rest.find(close) {
+            Some(j) => &rest[..j],
+            None => rest,
+        };
+        return (n[..i].trim(), Some(unit.trim()));
     }
-    match s.trim() {
-        "time" | "t" => Some(if unit_ms { 1e-3 } else { 1.0 }),
-        "time_s" | "t_s" | "time_sec" | "seconds" => Some(1.0),
-        "time_ms" | "t_ms" => Some(1e-3),
-        _ => None,
+    (n, None)
+}
+
+/// Names of a time column, lower case, in a few languages.
+const TIME_NAMES: &[&str] = &[
+    "time", "t", "zeit", "temps", "tiempo", "tempo", "timestamp", "time stamp", "zeitstempel",
+    "tid", "czas", "tijd", "aika", "elapsed time", "relative time", "rel. time",
+];
+
+/// Whether a header names a time column, and its unit when the header says one:
+/// `None` = not a time column, `Some(Err(unit))` = a time column with a unit not understood.
+fn time_header(name: &str) -> Option<Result<Option<TimeUnit>, String>> {
+    let (base, unit) = split_unit(name);
+    let base = base.to_lowercase();
+    let from_bracket = |u: Option<&str>| match u {
+        None => Ok(None),
+        Some(u) => TimeUnit::parse_unit(u).map(Some).ok_or_else(|| u.to_string()),
+    };
+    if TIME_NAMES.contains(&base.as_str()) {
+        return Some(from_bracket(unit));
     }
+    if matches!(base.as_str(), "seconds" | "sec" | "secs" | "sekunden") {
+        return Some(Ok(Some(TimeUnit::Seconds)));
+    }
+    // time_ms, t_s, Zeit-us, time ms
+    for sep in ['_', ' ', '-', '.'] {
+        if let Some((stem, u)) = base.rsplit_once(sep)
+            && TIME_NAMES.contains(&stem.trim())
+            && let Some(tu) = TimeUnit::parse_unit(u)
+        {
+            return Some(match from_bracket(unit) {
+                Ok(Some(b)) if b != tu => Err(format!("{tu} by its name but {b} in brackets")),
+                _ => Ok(Some(tu)),
+            });
+        }
+    }
+    None
 }
 
 /// Resolution of a printed decimal number: 10^(exponent − digits after the point).
@@ -115,58 +236,105 @@ fn parse_rate_comment(line: &str) -> Option<f64> {
     num.parse::<f64>().ok()
 }
 
+/// Reads one line into `buf` (without the newline), at most [`MAX_LINE_BYTES`]; `Ok(false)` at
+/// the end of the input. Memory stays bounded whatever the line length.
+fn read_line_bounded(
+    r: &mut impl BufRead,
+    buf: &mut Vec<u8>,
+) -> Result<Option<bool>, std::io::Error> {
+    buf.clear();
+    let mut any = false;
+    loop {
+        let avail = match r.fill_buf() {
+            Ok(b) => b,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(e),
+        };
+        if avail.is_empty() {
+            return Ok(if any { Some(true) } else { None });
+        }
+        any = true;
+        let (take, end) = match avail.iter().position(|&b| b == b'\n') {
+            Some(i) => (i, true),
+            None => (avail.len(), false),
+        };
+        if buf.len() + take > MAX_LINE_BYTES {
+            return Ok(Some(false));
+        }
+        buf.extend_from_slice(&avail[..take]);
+        r.consume(take + end as usize);
+        if end {
+            return Ok(Some(true));
+        }
+    }
+}
+
+fn line_too_long(path: &Path, line: u64) -> SignalError {
+    SignalError::BadCsv {
+        path: path.into(),
+        line: Some(line),
+        detail: format!(
+            "the line is longer than {} MiB, the limit for one CSV line (is this a signal file? a row holds one time value and the accelerations)",
+            MAX_LINE_BYTES >> 20
+        ),
+    }
+}
+
 impl CsvSource {
     /// Opens `path` as CSV; see [`ReadOptions`] and the module documentation for the shape.
     pub fn open(path: &Path, opts: &ReadOptions) -> Result<Self, SignalError> {
+        let (_, input) = crate::open_input(path)?;
+        CsvSource::from_input(path, input, opts)
+    }
+
+    pub(crate) fn from_input(
+        path: &Path,
+        input: Input,
+        opts: &ReadOptions,
+    ) -> Result<Self, SignalError> {
         opts.validate()?;
         let name = path.display().to_string();
         let ioe = |e| crate::io_err(path, e);
-        let mut file = File::open(path).map_err(ioe)?;
+        let mut br = BufReader::with_capacity(1 << 16, input);
 
-        // Skip a UTF-8 byte-order mark.
-        let mut bom = [0u8; 3];
-        let n = crate::read_up_to(&mut file, &mut bom).map_err(ioe)?;
-        if n == 0 {
+        // The comment lines before the header (any number, each bounded), for a sample-rate
+        // comment, then the header itself.
+        let mut comment_rate = None;
+        let mut header_line = None;
+        let mut line_no = 0u64;
+        let mut raw = Vec::new();
+        loop {
+            let Some(complete) = read_line_bounded(&mut br, &mut raw).map_err(ioe)? else {
+                break;
+            };
+            line_no += 1;
+            if !complete {
+                return Err(line_too_long(path, line_no));
+            }
+            let bytes = if line_no == 1 && raw.starts_with(&[0xEF, 0xBB, 0xBF]) {
+                &raw[3..]
+            } else {
+                &raw[..]
+            };
+            let line = String::from_utf8_lossy(bytes);
+            let t = line.trim();
+            if t.is_empty() {
+                continue;
+            }
+            if t.starts_with('#') {
+                if let Some(r) = parse_rate_comment(t) {
+                    comment_rate = Some(r);
+                }
+                continue;
+            }
+            header_line = Some(t.to_string());
+            break;
+        }
+        if line_no == 0 {
             return Err(SignalError::Empty {
                 path: path.into(),
                 what: "0 bytes".into(),
             });
-        }
-        let start = if n == 3 && bom == [0xEF, 0xBB, 0xBF] {
-            3
-        } else {
-            0
-        };
-
-        // Pre-read the comment lines before the header and the header itself, to find a
-        // sample-rate comment and the delimiter.
-        file.seek(SeekFrom::Start(start)).map_err(ioe)?;
-        let mut comment_rate = None;
-        let mut header_line = None;
-        {
-            let mut br = BufReader::new((&mut file).take(1 << 20));
-            let mut raw = Vec::new();
-            loop {
-                raw.clear();
-                match br.read_until(b'\n', &mut raw) {
-                    Ok(0) => break,
-                    Ok(_) => {}
-                    Err(e) => return Err(ioe(e)),
-                }
-                let line = String::from_utf8_lossy(&raw);
-                let t = line.trim();
-                if t.is_empty() {
-                    continue;
-                }
-                if t.starts_with('#') {
-                    if let Some(r) = parse_rate_comment(t) {
-                        comment_rate = Some(r);
-                    }
-                    continue;
-                }
-                header_line = Some(t.to_string());
-                break;
-            }
         }
         let Some(header_line) = header_line else {
             return Err(SignalError::Empty {
@@ -174,23 +342,34 @@ impl CsvSource {
                 what: "no header row (only comments or blank lines)".into(),
             });
         };
+        let header_no = line_no;
         let delim = sniff_delimiter(&header_line);
-
-        file.seek(SeekFrom::Start(start)).map_err(ioe)?;
-        let mut reader = csv::ReaderBuilder::new()
-            .delimiter(delim)
-            .comment(Some(b'#'))
-            .trim(csv::Trim::All)
-            .has_headers(true)
-            .flexible(false)
-            .from_reader(BufReader::with_capacity(1 << 16, file));
-        // Header names in UTF-8, or a legacy encoding shown lossily.
-        let headers: Vec<String> = match reader.byte_headers() {
-            Ok(h) => h
-                .iter()
-                .map(|s| String::from_utf8_lossy(s).trim().to_string())
-                .collect(),
-            Err(e) => return Err(csv_err(path, e)),
+        let fields = header_line.bytes().filter(|&b| b == delim).count() + 1;
+        if fields > MAX_CHANNELS + 1 {
+            return Err(SignalError::BadCsv {
+                path: path.into(),
+                line: Some(header_no),
+                detail: format!(
+                    "the header has {fields} columns; at most {MAX_CHANNELS} acceleration columns and a time column are read"
+                ),
+            });
+        }
+        // Header names (quotes allowed), in UTF-8 or a legacy encoding shown lossily, as
+        // excerpts: a non-signal file's content must not end up whole in messages and reports.
+        let headers: Vec<String> = {
+            let mut hr = csv::ReaderBuilder::new()
+                .delimiter(delim)
+                .has_headers(false)
+                .flexible(true)
+                .from_reader(header_line.as_bytes());
+            let mut rec = csv::ByteRecord::new();
+            match hr.read_byte_record(&mut rec) {
+                Ok(_) => rec
+                    .iter()
+                    .map(|s| excerpt(String::from_utf8_lossy(s).trim()))
+                    .collect(),
+                Err(e) => return Err(csv_err(path, header_no - 1, None, e)),
+            }
         };
         if headers.iter().all(|h| h.is_empty()) {
             return Err(SignalError::Empty {
@@ -198,32 +377,109 @@ impl CsvSource {
                 what: "the header row is empty".into(),
             });
         }
-        if let Some(h) = headers.iter().find(|h| h.is_empty()) {
-            let _ = h;
+        if headers.iter().any(|h| h.is_empty()) {
             return Err(SignalError::BadCsv {
                 path: path.into(),
-                line: Some(1),
+                line: Some(header_no),
                 detail: "a header cell is empty: every column needs a name".into(),
             });
         }
         if headers.len() == 1 && header_line.parse::<f64>().is_ok() {
             return Err(SignalError::BadCsv {
                 path: path.into(),
-                line: None,
+                line: Some(header_no),
                 detail: format!(
-                    "the first row {header_line:?} is a number, not a header row: add a header such as `time_s,z`"
+                    "the first row {:?} is a number, not a header row: add a header such as `time_s,z`",
+                    excerpt(&header_line)
                 ),
             });
         }
 
-        let mut time_col = None;
-        let mut chan_cols = Vec::new();
-        for (i, h) in headers.iter().enumerate() {
-            match time_column(h) {
-                Some(f) if time_col.is_none() => time_col = Some((i, f)),
-                _ => chan_cols.push(i),
+        // The time column: by option, else by name.
+        let mut notes = Vec::new();
+        let time_idx = match opts.time_column.as_deref().map(str::trim) {
+            Some(w) => {
+                let i = headers
+                    .iter()
+                    .position(|h| h.eq_ignore_ascii_case(w) || split_unit(h).0.eq_ignore_ascii_case(w))
+                    .or_else(|| {
+                        w.parse::<usize>()
+                            .ok()
+                            .filter(|k| (1..=headers.len()).contains(k))
+                            .map(|k| k - 1)
+                    });
+                match i {
+                    Some(i) => Some(i),
+                    None => {
+                        return Err(SignalError::BadCsv {
+                            path: path.into(),
+                            line: Some(header_no),
+                            detail: format!(
+                                "no column {:?} for the time column (--time-col); columns are {}",
+                                excerpt(w),
+                                headers
+                                    .iter()
+                                    .enumerate()
+                                    .map(|(i, n)| format!("{} {n:?}", i + 1))
+                                    .collect::<Vec<_>>()
+                                    .join(", ")
+                            ),
+                        });
+                    }
+                }
             }
-        }
+            None => headers.iter().position(|h| time_header(h).is_some()),
+        };
+        let time_col = match time_idx {
+            None => None,
+            Some(i) => {
+                let h = &headers[i];
+                let header_unit = match time_header(h) {
+                    Some(Ok(u)) => u,
+                    Some(Err(u)) => {
+                        if opts.time_unit.is_none() {
+                            return Err(SignalError::BadCsv {
+                                path: path.into(),
+                                line: Some(header_no),
+                                detail: format!(
+                                    "the time column \"{h}\" is in {:?}, which is not understood: head it `time [s]`, `time [ms]` or `time [us]`, or pass --time-unit s|ms|us",
+                                    excerpt(&u)
+                                ),
+                            });
+                        }
+                        None
+                    }
+                    None => split_unit(h).1.and_then(TimeUnit::parse_unit),
+                };
+                let unit = match (header_unit, opts.time_unit) {
+                    (Some(hu), Some(ou)) if hu != ou => {
+                        return Err(SignalError::UnitsContradiction {
+                            path: path.into(),
+                            column: h.clone(),
+                            header_unit: hu.to_string(),
+                            option: "--time-unit".into(),
+                            option_unit: ou.to_string(),
+                        });
+                    }
+                    (Some(hu), _) => {
+                        notes.push(format!("time column \"{h}\" in {hu} (from its header)"));
+                        hu
+                    }
+                    (None, Some(ou)) => {
+                        notes.push(format!("time column \"{h}\" in {ou} (from --time-unit)"));
+                        ou
+                    }
+                    (None, None) => {
+                        notes.push(format!("time column \"{h}\" in s (the default)"));
+                        TimeUnit::Seconds
+                    }
+                };
+                Some((i, unit))
+            }
+        };
+        let chan_cols: Vec<usize> = (0..headers.len())
+            .filter(|&i| Some(i) != time_idx)
+            .collect();
         if chan_cols.is_empty() {
             return Err(SignalError::BadCsv {
                 path: path.into(),
@@ -233,20 +489,92 @@ impl CsvSource {
         }
         let channel_names: Vec<String> = chan_cols.iter().map(|&i| headers[i].clone()).collect();
 
-        let mut notes = Vec::new();
-        let unit = opts.units.factor();
-        let gain = opts.scale.unwrap_or(1.0) * unit;
+        // Acceleration unit: header units must agree with each other and with --units.
+        let mut warnings = Vec::new();
+        let mut header_unit: Option<(Units, String)> = None;
+        for h in &channel_names {
+            let Some(u) = split_unit(h).1 else { continue };
+            match Units::parse_unit(u) {
+                Some(unit) => match &header_unit {
+                    Some((prev, col)) if *prev != unit => {
+                        return Err(SignalError::BadCsv {
+                            path: path.into(),
+                            line: Some(header_no),
+                            detail: format!(
+                                "columns \"{col}\" ({prev}) and \"{h}\" ({unit}) have different units; export all axes in one unit"
+                            ),
+                        });
+                    }
+                    Some(_) => {}
+                    None => header_unit = Some((unit, h.clone())),
+                },
+                None => warnings.push(SignalWarning::Other(format!(
+                    "column \"{h}\" has the unit {:?}, which is not an acceleration unit (m/s², g, mm/s²); it is read as acceleration anyway: choose the acceleration channel with --channel",
+                    excerpt(u)
+                ))),
+            }
+        }
+        let (units, units_source) = match (&header_unit, opts.units) {
+            (Some((hu, col)), Some(ou)) if *hu != ou => {
+                return Err(SignalError::UnitsContradiction {
+                    path: path.into(),
+                    column: col.clone(),
+                    header_unit: hu.to_string(),
+                    option: "--units (`units` in a scenario)".into(),
+                    option_unit: ou.to_string(),
+                });
+            }
+            (Some((hu, col)), _) => {
+                notes.push(format!(
+                    "acceleration unit {hu} from the header (\"{col}\"), for every column"
+                ));
+                (*hu, UnitsSource::Header)
+            }
+            (None, Some(ou)) => {
+                notes.push(format!("acceleration unit {ou} from --units"));
+                (ou, UnitsSource::Options)
+            }
+            (None, None) => {
+                notes.push("acceleration unit m/s² (the default: no unit in the header, no --units)".into());
+                (Units::MetresPerSecondSquared, UnitsSource::Default)
+            }
+        };
+        let gain = opts.scale.unwrap_or(1.0) * units.factor();
         if let Some(s) = opts.scale {
             notes.push(format!("CSV values multiplied by the scale {s}"));
         }
-        if unit != 1.0 {
-            notes.push("CSV values in g (× 9.80665 m/s²)".into());
-        }
+
+        let reader = csv::ReaderBuilder::new()
+            .delimiter(delim)
+            .comment(Some(b'#'))
+            .trim(csv::Trim::All)
+            .has_headers(false)
+            .flexible(false)
+            .from_reader(LineLimit {
+                inner: br,
+                since: 0,
+                line: header_no + 1,
+                too_long: None,
+            });
+        let decimal = if opts.decimal_comma {
+            notes.push("decimal comma (--decimal-comma)".into());
+            Decimal::Comma
+        } else if delim == b',' {
+            Decimal::Point
+        } else {
+            Decimal::Unknown
+        };
+        let stated = match (opts.sample_rate_hz, comment_rate) {
+            (Some(fs), _) => Some((fs, "--fs (`sample_rate_hz` in a scenario)")),
+            (None, Some(fs)) => Some((fs, "the `# sample_rate_hz` comment")),
+            (None, None) => None,
+        };
 
         let mut src = CsvSource {
             path: path.into(),
             reader,
             record: csv::ByteRecord::new(),
+            line_offset: header_no,
             info: SignalInfo {
                 source: name.clone(),
                 sample_rate_hz: 0.0,
@@ -257,18 +585,27 @@ impl CsvSource {
                 axis_factor: opts.axis_factor,
                 notes: vec![],
                 warnings: vec![],
+                units,
+                units_source,
             },
-            time_col,
+            time_col: time_col.map(|(i, u)| (i, u.factor())),
             chan_cols,
             headers,
             gain,
+            decimal,
+            comma_detected: false,
+            num: String::new(),
             ahead: Vec::new(),
             ahead_pos: 0,
             period_s: 0.0,
             prev_time: None,
             first_time: None,
-            last_time: 0.0,
+            last_time: (0, 0.0, 0.0),
+            last_fine: None,
+            first_row: None,
             rate_from_time: false,
+            stated,
+            end_checked: false,
             stats: Stats::new(&channel_names),
             done: false,
             row: Vec::new(),
@@ -292,6 +629,9 @@ impl CsvSource {
                 what: "a header but no data rows".into(),
             });
         }
+        if src.comma_detected {
+            notes.push("decimal comma recognised in the numbers".into());
+        }
 
         // Time order first: a duplicate row would spoil the rate estimate.
         if time_col.is_some() {
@@ -308,56 +648,75 @@ impl CsvSource {
             }
         }
 
-        // Sample rate.
-        let fs = if let Some(fs) = opts.sample_rate_hz {
-            notes.push(format!("sample rate {fs} Hz from the options"));
-            fs
-        } else if let Some(fs) = comment_rate {
-            notes.push(format!(
-                "sample rate {fs} Hz from the `# sample_rate_hz` comment"
-            ));
-            fs
-        } else if time_col.is_some() {
-            if rows < 2 {
-                return Err(SignalError::Empty {
-                    path: path.into(),
-                    what: "a single data row: the sample rate cannot be inferred from one time value (pass --fs, or `sample_rate_hz` in a scenario)".into(),
-                });
+        // The rate the time column implies over the rows read ahead.
+        if time_col.is_some() {
+            let mut a = (0u64, src.ahead[1], src.ahead[2]);
+            for r in 1..rows.min(FIT_FIRST_ROWS) {
+                let q = src.ahead[r * stride + 2];
+                if q < a.2 {
+                    a = (r as u64, src.ahead[r * stride + 1], q);
+                }
             }
-            let t0 = src.ahead[1];
-            let t1 = src.ahead[(rows - 1) * stride + 1];
-            let q0 = src.ahead[2].max(src.ahead[(rows - 1) * stride + 2]);
-            let span = t1 - t0;
-            if span <= 0.0 {
-                // Unreachable after the time-order check above (which names the line); kept
-                // as a guard rather than a panic.
-                return Err(SignalError::BadCsv {
-                    path: path.into(),
-                    line: None,
-                    detail: "the time column does not increase".into(),
-                });
-            } else {
-                let est = (rows - 1) as f64 / span;
+            src.first_time = Some(a);
+            src.first_row = Some((0, src.ahead[1], src.ahead[2]));
+            for r in 0..rows {
+                src.note_time(r as u64, src.ahead[r * stride + 1], src.ahead[r * stride + 2]);
+            }
+        }
+        let from_time = match src.fit_rate() {
+            Some((est, rel_unc)) => {
                 // Snap to a whole number of Hz when that lies within the resolution of the
                 // printed times.
                 let snapped = est.round();
-                let rel_unc = 2.0 * q0 / span + 1e-9;
-                src.rate_from_time = true;
-                let fs = if snapped > 0.0 && ((est - snapped) / est).abs() <= rel_unc {
+                let fs = if snapped > 0.0 && ((est - snapped) / est).abs() <= rel_unc + 1e-9 {
                     snapped
                 } else {
                     est
                 };
+                Some((fs, rel_unc))
+            }
+            None => None,
+        };
+
+        // Sample rate.
+        let time_unit = time_col.map(|(_, u)| u);
+        let fs = match (stated, from_time) {
+            (Some((fs, from)), Some((ft, rel_unc))) => {
+                if ((fs - ft) / fs).abs() > RATE_AGREEMENT + rel_unc {
+                    return Err(SignalError::RateContradiction {
+                        path: path.into(),
+                        stated_hz: fs,
+                        stated_from: from.into(),
+                        time_hz: ft,
+                        detail: format!("first {rows} rows"),
+                    });
+                }
+                notes.push(format!(
+                    "sample rate {fs} Hz from {from}, agreeing with the time column"
+                ));
+                fs
+            }
+            (Some((fs, from)), None) => {
+                notes.push(format!("sample rate {fs} Hz from {from}"));
+                fs
+            }
+            (None, Some((fs, _))) => {
+                src.rate_from_time = true;
                 notes.push(format!(
                     "sample rate {fs} Hz from the time column (first {rows} rows)"
                 ));
                 fs
             }
-        } else {
-            return Err(SignalError::NoSampleRate { path: path.into() });
+            (None, None) if time_col.is_some() => {
+                return Err(SignalError::Empty {
+                    path: path.into(),
+                    what: "a single data row: the sample rate cannot be inferred from one time value (pass --fs, or `sample_rate_hz` in a scenario)".into(),
+                });
+            }
+            (None, None) => return Err(SignalError::NoSampleRate { path: path.into() }),
         };
-        let mut warnings = Vec::new();
-        warnings.extend(check_sample_rate(&name, fs)?);
+        let (low, high) = rate_hints(src.rate_from_time, time_unit, fs);
+        warnings.extend(check_sample_rate_hint(&name, fs, &low, &high)?);
         src.period_s = 1.0 / fs;
         // Check the time steps of the rows read ahead.
         if src.time_col.is_some() {
@@ -370,8 +729,6 @@ impl CsvSource {
                 prev = Some((t, q));
             }
             src.prev_time = prev;
-            src.first_time = Some(src.ahead[1]);
-            src.last_time = src.ahead[(rows - 1) * stride + 1];
         }
         let (drive, axes) =
             choose_channels(&name, &channel_names, opts.channel.as_deref(), &mut notes)?;
@@ -429,45 +786,229 @@ impl CsvSource {
                 self.done = true;
                 return Ok(false);
             }
-            Err(e) => return Err(csv_err(&self.path, e)),
+            Err(e) => {
+                let long = self.reader.get_ref().too_long;
+                return Err(csv_err(&self.path, self.line_offset, long, e));
+            }
         }
-        let line = self.record.position().map(|p| p.line()).unwrap_or(0);
+        let line = self.record.position().map(|p| p.line()).unwrap_or(0) + self.line_offset;
         row[0] = line as f64;
-        if let Some((ti, factor)) = self.time_col {
-            let text = &self.record[ti];
-            let t = parse_cell(&self.path, line, &self.headers[ti], text)?;
-            row[1] = t * factor;
-            row[2] = quantum(text) * factor;
+        // The header is read apart, so the parser checks row lengths only among data rows.
+        if self.record.len() != self.headers.len() {
+            return Err(SignalError::BadCsv {
+                path: self.path.clone(),
+                line: Some(line),
+                detail: format!(
+                    "{} fields where the header has {}",
+                    self.record.len(),
+                    self.headers.len()
+                ),
+            });
         }
-        for (k, &ci) in self.chan_cols.iter().enumerate() {
-            let v = parse_cell(&self.path, line, &self.headers[ci], &self.record[ci])?;
-            row[3 + k] = v * self.gain;
-        }
+        let record = std::mem::take(&mut self.record);
+        let res = self.parse_row(&record, line, row);
+        self.record = record;
+        res?;
         Ok(true)
     }
-}
 
-fn parse_cell(path: &Path, line: u64, column: &str, text: &[u8]) -> Result<f64, SignalError> {
-    let bad = || SignalError::NotANumber {
-        path: path.into(),
-        line,
-        column: column.into(),
-        text: String::from_utf8_lossy(text).into_owned(),
-    };
-    let s = std::str::from_utf8(text).map_err(|_| bad())?;
-    let v: f64 = s.trim().parse().map_err(|_| bad())?;
-    if !v.is_finite() {
-        return Err(SignalError::NonFinite {
-            path: path.into(),
-            location: format!("line {line}, column \"{column}\""),
-            value: v,
-        });
+    fn parse_row(
+        &mut self,
+        record: &csv::ByteRecord,
+        line: u64,
+        row: &mut [f64],
+    ) -> Result<(), SignalError> {
+        if let Some((ti, factor)) = self.time_col {
+            let (t, q) = self.parse_cell(line, ti, &record[ti], true)?;
+            row[1] = t * factor;
+            row[2] = q * factor;
+        }
+        for k in 0..self.chan_cols.len() {
+            let ci = self.chan_cols[k];
+            let (v, _) = self.parse_cell(line, ci, &record[ci], false)?;
+            row[3 + k] = v * self.gain;
+        }
+        Ok(())
     }
-    Ok(v)
+
+    /// A number and its printed resolution. Settles the decimal separator on the first number
+    /// that has one, and refuses a file that mixes them.
+    fn parse_cell(
+        &mut self,
+        line: u64,
+        col: usize,
+        text: &[u8],
+        is_time: bool,
+    ) -> Result<(f64, f64), SignalError> {
+        let bad = |hint: String| SignalError::NotANumber {
+            path: self.path.clone(),
+            line,
+            column: self.headers[col].clone(),
+            text: excerpt(&String::from_utf8_lossy(text)),
+            hint,
+        };
+        let plain = || {
+            if is_time {
+                "every cell of the time column must be a number (seconds, or the unit in its header / --time-unit), not a date or clock time; choose another column with --time-col, or drop it and pass --fs".to_string()
+            } else {
+                "every cell of the acceleration columns must be a decimal number".to_string()
+            }
+        };
+        let Ok(s) = std::str::from_utf8(text) else {
+            return Err(bad(plain()));
+        };
+        let s = s.trim();
+        let comma = s.contains(',');
+        let point = s.contains('.');
+        if comma && point {
+            return Err(bad(
+                "it has both '.' and ',' (a thousands separator?): export the numbers without thousands separators".into(),
+            ));
+        }
+        let s = if comma {
+            match self.decimal {
+                Decimal::Point => {
+                    return Err(bad(
+                        "a decimal comma, but this file's numbers use '.' (the delimiter is ',', or earlier numbers had a '.'): export the file with one decimal separator, or pass --decimal-comma if all numbers use ','".into(),
+                    ));
+                }
+                Decimal::Unknown => {
+                    self.decimal = Decimal::Comma;
+                    self.comma_detected = true;
+                }
+                Decimal::Comma => {}
+            }
+            self.num.clear();
+            self.num.extend(s.chars().map(|c| if c == ',' { '.' } else { c }));
+            self.num.as_str()
+        } else {
+            if point {
+                match self.decimal {
+                    Decimal::Comma => {
+                        return Err(bad(
+                            "the file uses a decimal comma but this number has a '.': export the file with one decimal separator".into(),
+                        ));
+                    }
+                    Decimal::Unknown => self.decimal = Decimal::Point,
+                    Decimal::Point => {}
+                }
+            }
+            s
+        };
+        let v: f64 = match s.parse() {
+            Ok(v) => v,
+            Err(_) => return Err(bad(plain())),
+        };
+        if !v.is_finite() {
+            return Err(SignalError::NonFinite {
+                path: self.path.clone(),
+                location: format!("line {line}, column \"{}\"", self.headers[col]),
+                value: v,
+            });
+        }
+        let q = if is_time { quantum(s.as_bytes()) } else { 0.0 };
+        Ok((v, q))
+    }
+
+    /// Over the whole file, the time column and a stated rate must still agree (the rows read
+    /// ahead may be too few to tell); an error here stops the run before any result.
+    fn check_end(&mut self) -> Result<(), SignalError> {
+        if self.end_checked {
+            return Ok(());
+        }
+        self.end_checked = true;
+        let Some((fs, from)) = self.stated else {
+            return Ok(());
+        };
+        let Some((overall, rel_unc)) = self.fit_rate() else {
+            return Ok(());
+        };
+        if ((overall - fs) / fs).abs() > RATE_AGREEMENT + rel_unc {
+            let (t0, t1) = (self.first_row.map(|f| f.1).unwrap_or(0.0), self.last_time.1);
+            return Err(SignalError::RateContradiction {
+                path: self.path.clone(),
+                stated_hz: fs,
+                stated_from: from.into(),
+                time_hz: overall,
+                detail: format!("all {} rows, t = {t0} s to {t1} s", self.stats.frames),
+            });
+        }
+        Ok(())
+    }
 }
 
-fn csv_err(path: &Path, e: csv::Error) -> SignalError {
-    let line = e.position().map(|p| p.line());
+impl CsvSource {
+    /// Records row `i`'s time as a candidate last endpoint of the rate fit.
+    fn note_time(&mut self, i: u64, t: f64, q: f64) {
+        self.last_time = (i, t, q);
+        if let Some((ia, _, qa)) = self.first_time
+            && i > ia
+            && q <= qa
+        {
+            self.last_fine = Some((i, t, q));
+        }
+    }
+
+    /// The rate the time column implies between the fit endpoints, and its relative
+    /// uncertainty from the printed resolution of the two endpoint times. Shortest-form times
+    /// (`0`, `0.00005`, `0.0001`) are exact, so the finest-printed rows are taken as endpoints:
+    /// `0` alone would claim a resolution of 1 s.
+    fn fit_rate(&self) -> Option<(f64, f64)> {
+        let lasts = [Some(self.last_time), self.last_fine];
+        [self.first_row, self.first_time]
+            .into_iter()
+            .flatten()
+            .flat_map(|a| lasts.into_iter().flatten().map(move |b| (a, b)))
+            .filter(|&((ia, ta, _), (ib, tb, _))| ib > ia && tb > ta)
+            .map(|((ia, ta, qa), (ib, tb, qb))| {
+                let span = tb - ta;
+                ((ib - ia) as f64 / span, (qa + qb) / span)
+            })
+            .min_by(|x, y| x.1.total_cmp(&y.1))
+    }
+}
+
+/// What to suggest when the rate is out of range: a time column in the wrong unit is the
+/// common mistake.
+fn rate_hints(from_time: bool, unit: Option<TimeUnit>, fs: f64) -> (String, String) {
+    let plausible = |f: f64| (2500.0..=1e6).contains(&f);
+    let mut low = "record again at a higher rate".to_string();
+    let mut high =
+        "check the rate: --fs and `# sample_rate_hz` are in Hz".to_string();
+    if from_time {
+        match unit {
+            Some(TimeUnit::Seconds) => {
+                if plausible(fs * 1e3) {
+                    low = format!("is the time column in ms? try --time-unit ms (that gives {} Hz)", fs * 1e3);
+                } else if plausible(fs * 1e6) {
+                    low = format!("is the time column in us? try --time-unit us (that gives {} Hz)", fs * 1e6);
+                }
+            }
+            Some(TimeUnit::Milliseconds) => {
+                if plausible(fs / 1e3) {
+                    high = format!("is the time column in seconds though headed in ms (e.g. time_ms)? try --time-unit s (that gives {} Hz)", fs / 1e3);
+                } else if plausible(fs * 1e3) {
+                    low = format!("is the time column in us? try --time-unit us (that gives {} Hz)", fs * 1e3);
+                }
+            }
+            Some(TimeUnit::Microseconds) => {
+                if plausible(fs / 1e6) {
+                    high = format!("is the time column in seconds though headed in us? try --time-unit s (that gives {} Hz)", fs / 1e6);
+                } else if plausible(fs / 1e3) {
+                    high = format!("is the time column in ms though headed in us? try --time-unit ms (that gives {} Hz)", fs / 1e3);
+                }
+            }
+            None => {}
+        }
+    }
+    (low, high)
+}
+
+fn csv_err(path: &Path, offset: u64, too_long: Option<u64>, e: csv::Error) -> SignalError {
+    if let Some(line) = too_long {
+        return line_too_long(path, line);
+    }
+    let line = e.position().map(|p| p.line() + offset);
     match e.into_kind() {
         csv::ErrorKind::Io(io) => crate::io_err(path, io),
         csv::ErrorKind::UnequalLengths {
@@ -485,7 +1026,7 @@ fn csv_err(path: &Path, e: csv::Error) -> SignalError {
         other => SignalError::BadCsv {
             path: path.into(),
             line,
-            detail: format!("{other:?}"),
+            detail: excerpt(&format!("{other:?}")),
         },
     }
 }
@@ -525,12 +1066,11 @@ impl SignalSource for CsvSource {
     fn finish(&mut self) -> SignalReport {
         let mut warnings = self.info.warnings.clone();
         if self.rate_from_time
-            && let Some(t0) = self.first_time
             && self.stats.frames > LOOKAHEAD_ROWS as u64
+            && let Some((overall, _)) = self.fit_rate()
         {
-            let overall = (self.stats.frames - 1) as f64 / (self.last_time - t0);
             let nominal = self.info.sample_rate_hz;
-            if ((overall - nominal) / nominal).abs() > 1e-3 {
+            if ((overall - nominal) / nominal).abs() > RATE_AGREEMENT {
                 warnings.push(SignalWarning::SampleRateDrift {
                     nominal_hz: nominal,
                     overall_hz: overall,
@@ -553,6 +1093,7 @@ impl CsvSource {
         let c = self.chan_cols.len();
         while n < max {
             if !self.next_row(row)? {
+                self.check_end()?;
                 break;
             }
             self.accept(row, &mut out[n * c..(n + 1) * c])?;
@@ -566,7 +1107,7 @@ impl CsvSource {
             let (line, t, q) = (r[0] as u64, r[1], r[2]);
             self.check_step(line, self.prev_time, t, q)?;
             self.prev_time = Some((t, q));
-            self.last_time = t;
+            self.note_time(self.stats.frames, t, q);
         }
         for (k, o) in out.iter_mut().enumerate() {
             *o = r[3 + k];
@@ -655,7 +1196,7 @@ mod tests {
         let d = tempfile::tempdir().unwrap();
         let p = file(d.path(), "g.csv", text);
         let o = ReadOptions {
-            units: Units::StandardGravity,
+            units: Some(Units::StandardGravity),
             ..ReadOptions::default()
         };
         let sig = read_file(&p, &o).unwrap();
@@ -771,4 +1312,283 @@ mod tests {
             sig.report.warnings
         );
     }
+
+    fn rd_opts(text: &str, o: &ReadOptions) -> Result<crate::Signal, SignalError> {
+        let d = tempfile::tempdir().unwrap();
+        let p = file(d.path(), "a.csv", text);
+        read_file(&p, o)
+    }
+
+    fn fs(hz: f64) -> ReadOptions {
+        ReadOptions {
+            sample_rate_hz: Some(hz),
+            ..ReadOptions::default()
+        }
+    }
+
+    /// Times in shortest form, as Python's repr and havsim's own writer print them.
+    fn shortest(rate: f64, rows: usize, head: &str) -> String {
+        let mut s = format!("{head}time_s,z\n");
+        for i in 0..rows {
+            s.push_str(&format!("{},{}\n", i as f64 / rate, (i % 5) as f64));
+        }
+        s
+    }
+
+    #[test]
+    fn regression_rate_contradicts_time_column() {
+        for rows in [5, 3000] {
+            let text = shortest(20_000.0, rows, "");
+            let e = rd_opts(&text, &fs(10_000.0)).err().unwrap();
+            assert!(
+                matches!(e, SignalError::RateContradiction { stated_hz: 10_000.0, .. }),
+                "{rows}: {e}"
+            );
+            let m = e.to_string();
+            assert!(m.contains("10000 Hz") && m.contains("20000"), "{m}");
+            // The same rate stated in the comment.
+            let text = shortest(20_000.0, rows, "# sample_rate_hz = 10000\n");
+            let e = rd(&text).err().unwrap();
+            assert!(e.to_string().contains("comment"), "{e}");
+            // Rates that agree within 0.1 % are fine.
+            let sig = rd_opts(&shortest(20_000.0, rows, ""), &fs(20_010.0)).unwrap();
+            assert_eq!(sig.info.sample_rate_hz, 20_010.0);
+        }
+        let e = rd_opts(&shortest(20_000.0, 3000, ""), &fs(20_030.0)).err().unwrap();
+        assert!(matches!(e, SignalError::RateContradiction { .. }), "{e}");
+    }
+
+    #[test]
+    fn regression_rate_contradiction_found_only_at_the_end_is_an_error() {
+        // The first 1024 rows at 10 kHz, then 0.5 % longer steps (each within the 1 % step
+        // tolerance): only the fit over the whole column shows 9 975 Hz, not 10 000.
+        let mut s = String::from("time_s,z\n");
+        let mut t = 0.0;
+        for i in 0..20_000 {
+            s.push_str(&format!("{t},{}\n", i % 3));
+            t += if i < 1024 { 1e-4 } else { 1.005e-4 };
+        }
+        let d = tempfile::tempdir().unwrap();
+        let p = file(d.path(), "drift.csv", &s);
+        let mut src = open(&p, &fs(10_000.0)).unwrap();
+        let e = crate::read_all(&mut src).err().unwrap();
+        assert!(
+            matches!(e, SignalError::RateContradiction { .. }),
+            "{e}"
+        );
+        assert!(e.to_string().contains("all 20000 rows"), "{e}");
+    }
+
+    #[test]
+    fn regression_rate_above_1_mhz_is_an_error_with_a_time_unit_hint() {
+        // Seconds under a time_ms header: 20 MHz.
+        let mut s = String::from("time_ms,z\n");
+        for i in 0..100 {
+            s.push_str(&format!("{},1\n", i as f64 / 20_000.0));
+        }
+        let e = rd(&s).err().unwrap();
+        assert!(matches!(e, SignalError::SampleRateTooHigh { .. }), "{e}");
+        assert!(e.to_string().contains("--time-unit s"), "{e}");
+        let o = ReadOptions {
+            time_unit: Some(crate::TimeUnit::Seconds),
+            ..ReadOptions::default()
+        };
+        // A header unit that contradicts --time-unit is an error naming both.
+        let e = rd_opts(&s, &o).err().unwrap();
+        assert!(matches!(e, SignalError::UnitsContradiction { .. }), "{e}");
+        let s2 = s.replace("time_ms", "time");
+        assert_eq!(rd_opts(&s2, &o).unwrap().info.sample_rate_hz, 20_000.0);
+        // A comment or an option above 1 MHz.
+        let e = rd("# sample_rate_hz = 2e6\nz\n1\n2\n").err().unwrap();
+        assert!(matches!(e, SignalError::SampleRateTooHigh { .. }), "{e}");
+        let e = rd_opts("z\n1\n2\n", &fs(2e6)).err().unwrap();
+        assert!(e.to_string().contains("1 MHz"), "{e}");
+        // 100 kHz .. 1 MHz: a warning.
+        let sig = rd_opts("z\n1\n2\n", &fs(200_000.0)).unwrap();
+        assert!(
+            sig.report
+                .warnings
+                .iter()
+                .any(|w| matches!(w, SignalWarning::HighSampleRate { .. })),
+            "{:?}",
+            sig.report.warnings
+        );
+    }
+
+    #[test]
+    fn regression_milliseconds_headed_time_gives_a_hint() {
+        let mut s = String::from("time,z\n");
+        for i in 0..100 {
+            s.push_str(&format!("{:.1},1\n", i as f64 * 0.1));
+        }
+        let e = rd(&s).err().unwrap();
+        let m = e.to_string();
+        assert!(matches!(e, SignalError::SampleRateTooLow { .. }), "{m}");
+        assert!(m.contains("10 Hz") && m.contains("try --time-unit ms"), "{m}");
+        let o = ReadOptions {
+            time_unit: Some(crate::TimeUnit::Milliseconds),
+            ..ReadOptions::default()
+        };
+        assert_eq!(rd_opts(&s, &o).unwrap().info.sample_rate_hz, 10_000.0);
+    }
+
+    #[test]
+    fn regression_many_columns_and_long_lines_are_bounded_errors() {
+        // A million columns: the header line alone exceeds the line limit.
+        let mut s = "c,".repeat(1_000_000);
+        s.push_str("z\n");
+        let e = rd(&s).err().unwrap();
+        assert!(
+            matches!(e, SignalError::BadCsv { line: Some(1), .. }),
+            "{e}"
+        );
+        assert!(e.to_string().contains("longer than 1 MiB"), "{e}");
+        // 2000 columns fit in a line but exceed the channel cap.
+        let mut s = "c,".repeat(2000);
+        s.push_str("z\n");
+        let e = rd(&s).err().unwrap();
+        assert!(e.to_string().contains("at most 1024"), "{e}");
+        // A 2 MB data row: an error naming its line, after the header and one good row.
+        let s = format!("# c\ntime,z\n0,1\n0.0001,{}\n", "1".repeat(2 << 20));
+        let e = rd(&s).err().unwrap();
+        assert!(
+            matches!(e, SignalError::BadCsv { line: Some(4), .. }),
+            "{e}"
+        );
+        // More than 1 MB of comments before the header is fine.
+        let mut s = "# a comment line of some length, as loggers write them\n".repeat(40_000);
+        s.push_str(&shortest(20_000.0, 10, ""));
+        assert!(s.len() > 2 << 20);
+        let sig = rd(&s).unwrap();
+        assert_eq!(sig.frames(), 10);
+        // One comment line over the limit names its line.
+        let s = format!("# x\n#{}\ntime,z\n", "y".repeat(2 << 20));
+        let e = rd(&s).err().unwrap();
+        assert!(
+            matches!(e, SignalError::BadCsv { line: Some(2), .. }),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn regression_non_signal_file_is_quoted_as_a_short_excerpt() {
+        let passwd = "root:x:0:0:root:/root:/bin/bash\ndaemon:x:1:1:daemon:/usr/sbin:/usr/sbin/nologin-with-a-long-tail-of-text-that-goes-on\x1b[31m\n";
+        let e = rd_opts(passwd, &fs(10_000.0)).err().unwrap();
+        let m = e.to_string();
+        assert!(matches!(e, SignalError::NotANumber { .. }), "{m}");
+        assert!(!m.contains("nologin-with-a-long-tail-of-text-that-goes-on"), "{m}");
+        assert!(!m.contains('\x1b'), "{m}");
+        let SignalError::NotANumber { text, .. } = e else { unreachable!() };
+        assert!(text.chars().count() <= crate::EXCERPT_CHARS + 1, "{text}");
+        // A long header line is shortened in the channel name too.
+        let long = format!("{}\n1\n", "h".repeat(500));
+        let d = tempfile::tempdir().unwrap();
+        let p = file(d.path(), "h.csv", &long);
+        let s = open(&p, &fs(10_000.0)).unwrap();
+        assert!(s.info().channel_names[0].chars().count() <= crate::EXCERPT_CHARS + 1);
+    }
+
+    #[test]
+    fn regression_units_in_headers_are_read() {
+        let g = 9.80665;
+        for (head, factor) in [
+            ("z [g]", g),
+            ("z (g)", g),
+            ("z [m/s²]", 1.0),
+            ("z [m/s^2]", 1.0),
+            ("z (m/s2)", 1.0),
+            ("z [mm/s²]", 1e-3),
+        ] {
+            let text = format!("time_s,{head}\n0,2\n0.0001,4\n");
+            let sig = rd(&text).unwrap();
+            assert_eq!(sig.data, vec![2.0 * factor, 4.0 * factor], "{head}");
+            assert_eq!(sig.info.units_source, crate::UnitsSource::Header, "{head}");
+        }
+        let sig = rd("time_s,z\n0,2\n0.0001,4\n").unwrap();
+        assert_eq!(sig.info.units_source, crate::UnitsSource::Default);
+        assert!(sig.info.notes.iter().any(|n| n.contains("m/s² (the default")));
+        let g_opt = ReadOptions {
+            units: Some(Units::StandardGravity),
+            ..ReadOptions::default()
+        };
+        let sig = rd_opts("time_s,z\n0,2\n0.0001,4\n", &g_opt).unwrap();
+        assert_eq!(sig.info.units_source, crate::UnitsSource::Options);
+        assert_eq!(sig.data, vec![2.0 * g, 4.0 * g]);
+        // Agreeing header and option: fine; contradicting: an error naming both.
+        assert!(rd_opts("time_s,z [g]\n0,2\n0.0001,4\n", &g_opt).is_ok());
+        let e = rd_opts("time_s,z [m/s²]\n0,2\n0.0001,4\n", &g_opt).err().unwrap();
+        let m = e.to_string();
+        assert!(matches!(e, SignalError::UnitsContradiction { .. }), "{m}");
+        assert!(m.contains("m/s²") && m.contains(" g"), "{m}");
+        // Axes in different units.
+        let e = rd("t,x [g],y [m/s2],z [g]\n0,1,1,1\n0.0001,1,1,1\n").err().unwrap();
+        assert!(e.to_string().contains("different units"), "{e}");
+        // Time units in headers.
+        for (head, step) in [
+            ("t [s]", "0.0001"),
+            ("time (ms)", "0.1"),
+            ("Time [us]", "100"),
+            ("Zeit [µs]", "100"),
+            ("time_us", "100"),
+        ] {
+            let sig = rd(&format!("{head},z\n0,1\n{step},2\n")).unwrap();
+            assert_eq!(sig.info.sample_rate_hz, 10_000.0, "{head}");
+        }
+        let e = rd("time [h],z\n0,1\n1,2\n").err().unwrap();
+        assert!(e.to_string().contains("--time-unit"), "{e}");
+    }
+
+    #[test]
+    fn regression_real_logger_files() {
+        // German logger: BOM, CRLF, ';' and decimal commas, units in the headers.
+        let mut s = String::from("\u{feff}# Messung 3\r\nZeit [s];X [m/s²];Y [m/s²];Z [m/s²]\r\n");
+        for i in 0..50 {
+            s.push_str(&format!(
+                "{};{};-0,25;1,5\r\n",
+                format!("{:.4}", i as f64 / 10_000.0).replace('.', ","),
+                i
+            ));
+        }
+        let sig = rd(&s).unwrap();
+        assert_eq!(sig.info.sample_rate_hz, 10_000.0);
+        assert_eq!(sig.info.axes, Some([0, 1, 2]));
+        assert_eq!(sig.channel(1)[3], -0.25);
+        assert_eq!(sig.channel(2)[0], 1.5);
+        assert!(sig.info.notes.iter().any(|n| n.contains("decimal comma")), "{:?}", sig.info.notes);
+        // Tabs, ms time, "Accel X" axes, values in g.
+        let mut s = String::from("Time (ms)\tAccel X [g]\tAccel Y [g]\tAccel Z [g]\n");
+        for i in 0..50 {
+            s.push_str(&format!("{}\t0.5\t1\t-2\n", i as f64 * 0.05));
+        }
+        let sig = rd(&s).unwrap();
+        assert_eq!(sig.info.sample_rate_hz, 20_000.0);
+        assert_eq!(sig.info.axes, Some([0, 1, 2]));
+        assert_eq!(sig.channel(0)[0], 0.5 * 9.80665);
+        // French, Spanish, "Timestamp", a_x names.
+        for head in ["Temps (s);a_x [m/s²];a_y [m/s²];a_z [m/s²]", "Tiempo;ax;ay;az", "Timestamp;acc_x;acc_y;acc_z"] {
+            let text = format!("{head}\n0;1;2;3\n0,0001;1;2;3\n0,0002;1;2;3\n");
+            let sig = rd(&text).unwrap();
+            assert_eq!(sig.info.sample_rate_hz, 10_000.0, "{head}");
+            assert_eq!(sig.info.axes, Some([0, 1, 2]), "{head}");
+        }
+        // --decimal-comma with quoted cells and ',' as delimiter; --time-col by number.
+        let o = ReadOptions {
+            decimal_comma: true,
+            time_column: Some("2".into()),
+            ..ReadOptions::default()
+        };
+        let sig = rd_opts("z,when\n\"1,5\",\"0\"\n\"2,5\",\"0,0001\"\n", &o).unwrap();
+        assert_eq!(sig.data, vec![1.5, 2.5]);
+        assert_eq!(sig.info.sample_rate_hz, 10_000.0);
+        // A decimal comma after decimal points, or a '.' thousands separator: errors that say so.
+        let e = rd("t;z\n0.0000;1\n0.0001;1,5\n").err().unwrap();
+        assert!(e.to_string().contains("--decimal-comma"), "{e}");
+        let e = rd("t;z\n0,0000;1\n0,0001;1.500,5\n").err().unwrap();
+        assert!(e.to_string().contains("thousands"), "{e}");
+        let e = rd_opts("z\n1\n", &ReadOptions { time_column: Some("when".into()), ..fs(10_000.0) })
+            .err()
+            .unwrap();
+        assert!(e.to_string().contains("--time-col"), "{e}");
+    }
 }
+

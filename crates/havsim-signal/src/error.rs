@@ -93,16 +93,18 @@ pub enum SignalError {
     },
 
     /// A CSV cell that is not a number.
-    #[error("{}: line {line}, column \"{column}\": {text:?} is not a number; every cell of the time and acceleration columns must be a decimal number (use '.' as decimal separator)", path.display())]
+    #[error("{}: line {line}, column \"{column}\": {text:?} is not a number; {hint}", path.display())]
     NotANumber {
         /// The file.
         path: PathBuf,
         /// 1-based line number in the file (as an editor shows it).
         line: u64,
-        /// The column header.
+        /// The column header (an excerpt).
         column: String,
-        /// The offending text.
+        /// The offending text (an excerpt of at most 60 characters, control characters escaped).
         text: String,
+        /// What to do.
+        hint: String,
     },
 
     /// A structural CSV problem (wrong number of fields, bad quoting, invalid UTF-8 header ...).
@@ -153,13 +155,58 @@ pub enum SignalError {
 
     /// The sample rate is too low for the W_h weighting.
     #[error(
-        "{source_name}: sample rate {sample_rate_hz} Hz is too low: W_h extends to 1.26 kHz (band limit f2 = 1258.9 Hz), which needs at least 2500 Hz (10 kHz or more recommended); record again at a higher rate"
+        "{source_name}: sample rate {sample_rate_hz} Hz is too low: W_h extends to 1.26 kHz (band limit f2 = 1258.9 Hz), which needs at least 2500 Hz (10 kHz or more recommended); {hint}"
     )]
     SampleRateTooLow {
         /// The file or synthetic source.
         source_name: String,
         /// The rate found, Hz.
         sample_rate_hz: f64,
+        /// What to do ("record again at a higher rate", or "is the time column in ms? ...").
+        hint: String,
+    },
+
+    /// The sample rate is above 1 MHz: a unit mistake, not a vibration logger.
+    #[error(
+        "{source_name}: sample rate {sample_rate_hz} Hz is above 1 MHz, far beyond any hand-arm vibration logger; {hint}"
+    )]
+    SampleRateTooHigh {
+        /// The file or synthetic source.
+        source_name: String,
+        /// The rate found, Hz.
+        sample_rate_hz: f64,
+        /// Which unit mistake is likely and how to fix it.
+        hint: String,
+    },
+
+    /// A stated sample rate (option, comment) contradicts the CSV time column.
+    #[error("{}: the sample rate {stated_hz} Hz from {stated_from} contradicts the time column, which implies {time_hz:.6} Hz ({detail}); they must agree within 0.1 %: remove the wrong one (a CSV with a time column needs no --fs)", path.display())]
+    RateContradiction {
+        /// The file.
+        path: PathBuf,
+        /// The stated rate, Hz.
+        stated_hz: f64,
+        /// Where it was stated ("--fs", "the `# sample_rate_hz` comment").
+        stated_from: String,
+        /// The rate the time column implies, Hz.
+        time_hz: f64,
+        /// Over which rows.
+        detail: String,
+    },
+
+    /// A unit in the CSV header contradicts the unit given in the options.
+    #[error("{}: column \"{column}\" is in {header_unit} by its header, but {option} says {option_unit}; remove the option or correct the header", path.display())]
+    UnitsContradiction {
+        /// The file.
+        path: PathBuf,
+        /// The column header (an excerpt).
+        column: String,
+        /// The unit in the header.
+        header_unit: String,
+        /// The option ("--units (`units` in a scenario)", "--time-unit").
+        option: String,
+        /// The unit in the options.
+        option_unit: String,
     },
 
     /// A requested channel does not exist.
@@ -243,6 +290,11 @@ pub enum SignalWarning {
         /// Rate over the whole file, Hz.
         overall_hz: f64,
     },
+    /// Sample rate between 100 kHz and 1 MHz: possible, but unusual for hand-arm vibration.
+    HighSampleRate {
+        /// The rate, Hz.
+        sample_rate_hz: f64,
+    },
     /// Anything else, as text.
     Other(String),
 }
@@ -272,6 +324,10 @@ impl fmt::Display for SignalWarning {
             } => write!(
                 f,
                 "the sample rate over the whole file is {overall_hz:.3} Hz, not the {nominal_hz:.3} Hz of its first rows: the time column drifts; check the logger clock"
+            ),
+            SignalWarning::HighSampleRate { sample_rate_hz } => write!(
+                f,
+                "sample rate {sample_rate_hz} Hz is above 100 kHz, unusual for hand-arm vibration loggers: check the time unit (seconds / ms / us) or --fs"
             ),
             SignalWarning::Other(s) => f.write_str(s),
         }

@@ -47,13 +47,41 @@ pub use csv_in::CsvSource;
 pub use dsp::tone_amplitude;
 pub use error::{SignalError, SignalWarning};
 pub use stats::{
-    ChannelStats, DC_OFFSET_FRACTION_OF_RMS, DC_OFFSET_MIN_MS2, MIN_SAMPLE_RATE_HZ,
-    RECOMMENDED_SAMPLE_RATE_HZ, SignalReport,
+    ChannelStats, DC_OFFSET_FRACTION_OF_RMS, DC_OFFSET_MIN_MS2, HIGH_SAMPLE_RATE_HZ,
+    MAX_SAMPLE_RATE_HZ, MIN_SAMPLE_RATE_HZ, RECOMMENDED_SAMPLE_RATE_HZ, SignalReport,
 };
 pub use wav::WavSource;
 
 /// Standard gravity g_n, m/s² (ISO 80000-3).
 pub const STANDARD_GRAVITY: f64 = 9.80665;
+
+/// Most channels a file may have (WAV header, CSV columns besides time); more is an error, so a
+/// corrupt header cannot make the reader allocate gigabytes.
+pub const MAX_CHANNELS: usize = 1024;
+
+/// Longest CSV line, bytes (header, comment or data row); a longer line is an error naming it.
+pub const MAX_LINE_BYTES: usize = 1 << 20;
+
+/// Longest excerpt of file content quoted in a message, characters.
+pub const EXCERPT_CHARS: usize = 60;
+
+/// At most [`EXCERPT_CHARS`] characters of `s` with control characters escaped, for messages
+/// that quote file content (a non-signal file must not be copied into reports).
+pub fn excerpt(s: &str) -> String {
+    let mut out = String::new();
+    for (i, c) in s.chars().enumerate() {
+        if i == EXCERPT_CHARS {
+            out.push('…');
+            break;
+        }
+        if c.is_control() {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
 
 /// Description of a signal, known when it is opened.
 #[derive(Debug, Clone, PartialEq)]
@@ -78,6 +106,10 @@ pub struct SignalInfo {
     pub notes: Vec<String>,
     /// Warnings known at open (e.g. a sample rate below 10 kHz); repeated in the final report.
     pub warnings: Vec<SignalWarning>,
+    /// The unit the samples were read in (converted to m/s² on reading).
+    pub units: Units,
+    /// Where [`SignalInfo::units`] came from.
+    pub units_source: UnitsSource,
 }
 
 impl SignalInfo {
@@ -127,6 +159,8 @@ pub enum Units {
     MetresPerSecondSquared,
     /// Multiples of standard gravity, g_n = 9.80665 m/s².
     StandardGravity,
+    /// mm/s² (some loggers' CSV export).
+    MillimetresPerSecondSquared,
 }
 
 impl Units {
@@ -135,25 +169,128 @@ impl Units {
         match self {
             Units::MetresPerSecondSquared => 1.0,
             Units::StandardGravity => STANDARD_GRAVITY,
+            Units::MillimetresPerSecondSquared => 1e-3,
         }
+    }
+
+    /// Recognises a unit as written in a header or an option: `m/s²`, `m/s^2`, `m/s2`, `ms-2`,
+    /// `g`, `mm/s²` ... (case-insensitive except g / G is g_n either way).
+    pub fn parse_unit(s: &str) -> Option<Units> {
+        let t: String = s
+            .trim()
+            .to_lowercase()
+            .chars()
+            .filter(|c| !c.is_whitespace())
+            .map(|c| if c == '²' { '2' } else { c })
+            .collect();
+        match t.as_str() {
+            "m/s2" | "m/s^2" | "ms2" | "ms-2" | "ms^-2" | "mps2" | "m*s-2" | "m·s-2" | "m/s/s" => {
+                Some(Units::MetresPerSecondSquared)
+            }
+            "g" | "gn" | "g_n" | "g0" => Some(Units::StandardGravity),
+            "mm/s2" | "mm/s^2" | "mms-2" | "mm·s-2" => Some(Units::MillimetresPerSecondSquared),
+            _ => None,
+        }
+    }
+}
+
+impl std::fmt::Display for Units {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Units::MetresPerSecondSquared => "m/s²",
+            Units::StandardGravity => "g",
+            Units::MillimetresPerSecondSquared => "mm/s²",
+        })
     }
 }
 
 impl FromStr for Units {
     type Err = SignalError;
-    /// Accepts `m/s2`, `m/s^2`, `m/s²`, `ms2`, `ms-2`, `mps2` and `g` (case-insensitive).
+    /// Accepts `m/s2`, `m/s^2`, `m/s²`, `ms2`, `ms-2`, `mps2`, `g` and `mm/s2` (case-insensitive).
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s.trim().to_ascii_lowercase().as_str() {
-            "m/s2" | "m/s^2" | "m/s²" | "ms2" | "ms-2" | "mps2" | "m s-2" => {
-                Ok(Units::MetresPerSecondSquared)
-            }
-            "g" | "gn" | "g_n" => Ok(Units::StandardGravity),
-            _ => Err(SignalError::InvalidOption {
-                name: "units".into(),
-                value: s.into(),
-                expected: "m/s2 or g".into(),
-            }),
+        Units::parse_unit(s).ok_or_else(|| SignalError::InvalidOption {
+            name: "units".into(),
+            value: excerpt(s),
+            expected: "m/s2, g or mm/s2".into(),
+        })
+    }
+}
+
+/// Where the unit of a signal came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum UnitsSource {
+    /// Nothing said otherwise: m/s².
+    #[default]
+    Default,
+    /// `--units` (`units` in a scenario).
+    Options,
+    /// A unit in the CSV header, e.g. `X [g]`.
+    Header,
+    /// Computed in m/s² (synthetic or in-memory signals).
+    Internal,
+}
+
+impl std::fmt::Display for UnitsSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            UnitsSource::Default => "default",
+            UnitsSource::Options => "--units",
+            UnitsSource::Header => "header",
+            UnitsSource::Internal => "internal",
+        })
+    }
+}
+
+/// Unit of a CSV time column.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TimeUnit {
+    /// Seconds.
+    Seconds,
+    /// Milliseconds.
+    Milliseconds,
+    /// Microseconds.
+    Microseconds,
+}
+
+impl TimeUnit {
+    /// Seconds per unit.
+    pub fn factor(self) -> f64 {
+        match self {
+            TimeUnit::Seconds => 1.0,
+            TimeUnit::Milliseconds => 1e-3,
+            TimeUnit::Microseconds => 1e-6,
         }
+    }
+
+    /// Recognises `s`, `sec`, `ms`, `us`, `µs`, `μs` (case-insensitive).
+    pub fn parse_unit(s: &str) -> Option<TimeUnit> {
+        match s.trim().to_lowercase().as_str() {
+            "s" | "sec" | "secs" | "second" | "seconds" | "sek" => Some(TimeUnit::Seconds),
+            "ms" | "msec" => Some(TimeUnit::Milliseconds),
+            "us" | "µs" | "μs" | "usec" => Some(TimeUnit::Microseconds),
+            _ => None,
+        }
+    }
+}
+
+impl std::fmt::Display for TimeUnit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            TimeUnit::Seconds => "s",
+            TimeUnit::Milliseconds => "ms",
+            TimeUnit::Microseconds => "us",
+        })
+    }
+}
+
+impl FromStr for TimeUnit {
+    type Err = SignalError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        TimeUnit::parse_unit(s).ok_or_else(|| SignalError::InvalidOption {
+            name: "time unit".into(),
+            value: excerpt(s),
+            expected: "s, ms or us".into(),
+        })
     }
 }
 
@@ -165,8 +302,9 @@ pub struct ReadOptions {
     /// with several, the z axis if x/y/z are recognised, else the last channel (z by
     /// convention); a note says which.
     pub channel: Option<String>,
-    /// Unit of float samples and CSV values, and of [`ReadOptions::scale`].
-    pub units: Units,
+    /// Unit of float samples and CSV values, and of [`ReadOptions::scale`]. `None`: a unit in
+    /// the CSV header, else m/s². A header unit that contradicts it is an error.
+    pub units: Option<Units>,
     /// Acceleration (in `units`) at full scale. Required for integer WAV samples, which are
     /// normalised to [−1, 1) and multiplied by it. For float WAV and CSV, when given, the values
     /// are multiplied by it (full scale 1.0) and a note says so.
@@ -177,16 +315,28 @@ pub struct ReadOptions {
     /// ISO 5349-2 factor 1.0 ..= 1.7 applied to the single drive axis to estimate a_hv when
     /// three axes are not present.
     pub axis_factor: f64,
+    /// CSV time column by name (case-insensitive) or 1-based number; `None`: recognised by
+    /// name (`time`, `t`, `Zeit`, `Temps`, `Tiempo`, `Timestamp`, ...).
+    pub time_column: Option<String>,
+    /// Unit of the CSV time column; `None`: from its header (`[ms]`, `_ms` ...), else seconds.
+    /// A header unit that contradicts it is an error.
+    pub time_unit: Option<TimeUnit>,
+    /// CSV numbers use a decimal comma (`0,5`). Without it, a decimal comma is recognised when
+    /// the delimiter is `;` or tab.
+    pub decimal_comma: bool,
 }
 
 impl Default for ReadOptions {
     fn default() -> Self {
         ReadOptions {
             channel: None,
-            units: Units::MetresPerSecondSquared,
+            units: None,
             scale: None,
             sample_rate_hz: None,
             axis_factor: 1.0,
+            time_column: None,
+            time_unit: None,
+            decimal_comma: false,
         }
     }
 }
@@ -210,30 +360,51 @@ impl ReadOptions {
                 expected: "a positive acceleration at full scale".into(),
             });
         }
-        if let Some(fs) = self.sample_rate_hz
-            && !(fs.is_finite() && fs > 0.0)
-        {
-            return Err(SignalError::InvalidOption {
-                name: "sample rate".into(),
-                value: fs.to_string(),
-                expected: "a positive rate in Hz".into(),
-            });
+        if let Some(fs) = self.sample_rate_hz {
+            if !(fs.is_finite() && fs > 0.0) {
+                return Err(SignalError::InvalidOption {
+                    name: "sample rate".into(),
+                    value: fs.to_string(),
+                    expected: "a positive rate in Hz".into(),
+                });
+            }
+            if fs > MAX_SAMPLE_RATE_HZ {
+                return Err(SignalError::InvalidOption {
+                    name: "sample rate".into(),
+                    value: format!("{fs} Hz"),
+                    expected: "at most 1 MHz; give the rate in Hz (20 kHz is --fs 20000, not a value in mHz)".into(),
+                });
+            }
         }
         Ok(())
     }
 }
 
+/// The byte stream a reader takes: the file (or stdin), opened once, so FIFOs and pipes work.
+pub(crate) type Input = std::io::Chain<std::io::Cursor<Vec<u8>>, Box<dyn Read + Send>>;
+
+/// Opens `path` once (`-` is stdin) and reads up to 512 bytes to sniff the format; the bytes
+/// read are put back in front of the stream.
+pub(crate) fn open_input(path: &Path) -> Result<(Vec<u8>, Input), SignalError> {
+    let mut f: Box<dyn Read + Send> = if path.as_os_str() == "-" {
+        Box::new(std::io::stdin())
+    } else {
+        Box::new(File::open(path).map_err(|e| io_err(path, e))?)
+    };
+    let mut head = vec![0u8; 512];
+    let n = read_up_to(&mut f, &mut head).map_err(|e| io_err(path, e))?;
+    head.truncate(n);
+    let input = std::io::Cursor::new(head.clone()).chain(f);
+    Ok((head, input))
+}
+
 /// Opens a recording as a streaming [`SignalSource`]: WAV when the content starts with a
 /// RIFF/WAVE header, CSV when it is text. A `.wav` name with other content is an error, as is
-/// binary content.
+/// binary content. The path `-` is stdin. The file is opened once (pipes and FIFOs work).
 pub fn open(path: &Path, opts: &ReadOptions) -> Result<Box<dyn SignalSource>, SignalError> {
     opts.validate()?;
-    let mut head = [0u8; 512];
-    let n = {
-        let mut f = File::open(path).map_err(|e| io_err(path, e))?;
-        read_up_to(&mut f, &mut head).map_err(|e| io_err(path, e))?
-    };
-    let head = &head[..n];
+    let (head, input) = open_input(path)?;
+    let n = head.len();
     if n == 0 {
         return Err(SignalError::Empty {
             path: path.into(),
@@ -246,27 +417,58 @@ pub fn open(path: &Path, opts: &ReadOptions) -> Result<Box<dyn SignalSource>, Si
         .map(|e| e.to_ascii_lowercase())
         .unwrap_or_default();
     if head.starts_with(b"RIFF") || head.starts_with(b"RF64") || head.starts_with(b"RIFX") {
-        return Ok(Box::new(WavSource::open(path, opts)?));
+        return Ok(Box::new(WavSource::from_input(path, input, opts)?));
     }
     if ext == "wav" || ext == "wave" {
         return Err(SignalError::BadWav {
             path: path.into(),
             detail: format!(
                 "it does not start with a RIFF header (first bytes {})",
-                hex_preview(head)
+                hex_preview(&head)
             ),
         });
     }
-    if looks_like_text(head) {
-        return Ok(Box::new(CsvSource::open(path, opts)?));
+    if let Some(enc) = utf16(&head) {
+        return Err(SignalError::UnknownFormat {
+            path: path.into(),
+            detail: format!(
+                "{enc} text, which is not read: save the CSV as UTF-8 (in Excel: \"CSV UTF-8\"; or `iconv -f UTF-16 -t UTF-8 in.csv > out.csv`)"
+            ),
+        });
+    }
+    if looks_like_text(&head) {
+        return Ok(Box::new(CsvSource::from_input(path, input, opts)?));
     }
     Err(SignalError::UnknownFormat {
         path: path.into(),
-        detail: format!("binary content, first bytes {}", hex_preview(head)),
+        detail: format!("binary content, first bytes {}", hex_preview(&head)),
     })
 }
 
-fn read_up_to(f: &mut File, buf: &mut [u8]) -> std::io::Result<usize> {
+/// UTF-16 by its byte-order mark, or by NUL bytes in every other place of ASCII text.
+fn utf16(head: &[u8]) -> Option<&'static str> {
+    if head.starts_with(&[0xFF, 0xFE]) {
+        return Some("UTF-16 (little-endian)");
+    }
+    if head.starts_with(&[0xFE, 0xFF]) {
+        return Some("UTF-16 (big-endian)");
+    }
+    let pairs = head.len() / 2;
+    if pairs >= 4 {
+        let ascii = |b: u8| b == b'\n' || b == b'\r' || b == b'\t' || (0x20..0x7f).contains(&b);
+        let le = head.chunks_exact(2).filter(|p| ascii(p[0]) && p[1] == 0).count();
+        let be = head.chunks_exact(2).filter(|p| p[0] == 0 && ascii(p[1])).count();
+        if le * 10 >= pairs * 9 {
+            return Some("UTF-16 (little-endian)");
+        }
+        if be * 10 >= pairs * 9 {
+            return Some("UTF-16 (big-endian)");
+        }
+    }
+    None
+}
+
+pub(crate) fn read_up_to(f: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
     let mut n = 0;
     while n < buf.len() {
         match f.read(&mut buf[n..]) {
@@ -525,6 +727,8 @@ impl MemorySource {
                 axis_factor: 1.0,
                 notes: vec![],
                 warnings: vec![],
+                units: crate::Units::MetresPerSecondSquared,
+                units_source: crate::UnitsSource::Internal,
             },
             samples,
         )

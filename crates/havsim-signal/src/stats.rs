@@ -10,6 +10,10 @@ pub const DC_OFFSET_MIN_MS2: f64 = 0.5;
 pub const MIN_SAMPLE_RATE_HZ: f64 = 2500.0;
 /// Sample rates below this give a warning, Hz.
 pub const RECOMMENDED_SAMPLE_RATE_HZ: f64 = 10_000.0;
+/// Sample rates above this give a warning, Hz.
+pub const HIGH_SAMPLE_RATE_HZ: f64 = 100_000.0;
+/// Sample rates above this are an error (a unit mistake), Hz.
+pub const MAX_SAMPLE_RATE_HZ: f64 = 1_000_000.0;
 
 /// Statistics of one channel over everything read so far.
 #[derive(Debug, Clone, PartialEq)]
@@ -164,20 +168,45 @@ impl Stats {
     }
 }
 
-/// Checks a sample rate: error below [`MIN_SAMPLE_RATE_HZ`], warning below
-/// [`RECOMMENDED_SAMPLE_RATE_HZ`].
+/// Checks a sample rate: error below [`MIN_SAMPLE_RATE_HZ`] or above [`MAX_SAMPLE_RATE_HZ`],
+/// warning below [`RECOMMENDED_SAMPLE_RATE_HZ`] or above [`HIGH_SAMPLE_RATE_HZ`].
 pub(crate) fn check_sample_rate(
     source_name: &str,
     fs: f64,
 ) -> Result<Option<SignalWarning>, crate::SignalError> {
+    check_sample_rate_hint(
+        source_name,
+        fs,
+        "record again at a higher rate",
+        "check where the rate comes from (--fs is in Hz; a WAV header this fast is corrupt or not a vibration recording)",
+    )
+}
+
+/// [`check_sample_rate`] with the hints to give when the rate is too low or too high.
+pub(crate) fn check_sample_rate_hint(
+    source_name: &str,
+    fs: f64,
+    low_hint: &str,
+    high_hint: &str,
+) -> Result<Option<SignalWarning>, crate::SignalError> {
+    if fs.is_finite() && fs > MAX_SAMPLE_RATE_HZ {
+        return Err(crate::SignalError::SampleRateTooHigh {
+            source_name: source_name.to_string(),
+            sample_rate_hz: fs,
+            hint: high_hint.to_string(),
+        });
+    }
     if !fs.is_finite() || fs < MIN_SAMPLE_RATE_HZ {
         return Err(crate::SignalError::SampleRateTooLow {
             source_name: source_name.to_string(),
             sample_rate_hz: fs,
+            hint: low_hint.to_string(),
         });
     }
     if fs < RECOMMENDED_SAMPLE_RATE_HZ {
         Ok(Some(SignalWarning::LowSampleRate { sample_rate_hz: fs }))
+    } else if fs > HIGH_SAMPLE_RATE_HZ {
+        Ok(Some(SignalWarning::HighSampleRate { sample_rate_hz: fs }))
     } else {
         Ok(None)
     }

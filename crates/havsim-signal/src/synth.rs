@@ -773,6 +773,8 @@ impl Synth {
                 axis_factor: 1.0,
                 notes,
                 warnings,
+                units: crate::Units::MetresPerSecondSquared,
+                units_source: crate::UnitsSource::Internal,
             },
             params,
             generator,

@@ -82,3 +82,52 @@ pub fn csv_text(fs: f64, names: &[&str], rows: usize, f: impl Fn(usize, usize) -
     }
     s
 }
+
+/// A hand-made WAVE_FORMAT_EXTENSIBLE file: `sub` 1 = PCM, 3 = float; `container` bits per
+/// sample and `valid` bits; `extra` chunks (id, body) go between fmt and data.
+pub fn ext_wav(
+    sub: u16,
+    channels: u16,
+    fs: u32,
+    container: u16,
+    valid: u16,
+    extra: &[(&[u8; 4], &[u8])],
+    data: &[u8],
+) -> Vec<u8> {
+    let block = channels * container / 8;
+    let mut fmt = Vec::new();
+    fmt.extend_from_slice(&0xFFFEu16.to_le_bytes());
+    fmt.extend_from_slice(&channels.to_le_bytes());
+    fmt.extend_from_slice(&fs.to_le_bytes());
+    fmt.extend_from_slice(&(fs * block as u32).to_le_bytes());
+    fmt.extend_from_slice(&block.to_le_bytes());
+    fmt.extend_from_slice(&container.to_le_bytes());
+    fmt.extend_from_slice(&22u16.to_le_bytes());
+    fmt.extend_from_slice(&valid.to_le_bytes());
+    fmt.extend_from_slice(&0u32.to_le_bytes());
+    fmt.extend_from_slice(&sub.to_le_bytes());
+    fmt.extend_from_slice(&[
+        0x00, 0x00, 0x00, 0x00, 0x10, 0x00, 0x80, 0x00, 0x00, 0xAA, 0x00, 0x38, 0x9B, 0x71,
+    ]);
+    let mut body = Vec::new();
+    body.extend_from_slice(b"WAVE");
+    body.extend_from_slice(b"fmt ");
+    body.extend_from_slice(&(fmt.len() as u32).to_le_bytes());
+    body.extend_from_slice(&fmt);
+    for (id, c) in extra {
+        body.extend_from_slice(*id);
+        body.extend_from_slice(&(c.len() as u32).to_le_bytes());
+        body.extend_from_slice(c);
+        if c.len() % 2 == 1 {
+            body.push(0); // RIFF pad byte
+        }
+    }
+    body.extend_from_slice(b"data");
+    body.extend_from_slice(&(data.len() as u32).to_le_bytes());
+    body.extend_from_slice(data);
+    let mut v = Vec::new();
+    v.extend_from_slice(b"RIFF");
+    v.extend_from_slice(&(body.len() as u32).to_le_bytes());
+    v.extend(body);
+    v
+}

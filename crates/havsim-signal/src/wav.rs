@@ -1,35 +1,47 @@
-//! Streaming WAV reader (hound): PCM 8/16/24/32-bit integer and 32-bit float, any channel
-//! count, WAVEFORMATEX and WAVE_FORMAT_EXTENSIBLE headers.
+//! Streaming WAV reader: PCM 8/16/24/32-bit integer and 32-bit float, up to
+//! [`crate::MAX_CHANNELS`] channels, WAVEFORMAT, WAVEFORMATEX and WAVE_FORMAT_EXTENSIBLE
+//! headers. It reads the stream front to back without seeking, so a pipe works.
+//!
+//! Fewer valid bits than the container (24 in 32, 20 in 24, WAVE_FORMAT_EXTENSIBLE) are
+//! left-justified, as the format defines: samples are read at the container's full scale, and
+//! a non-zero padding bit is an error (a right-justified writer would otherwise read 256 times
+//! too small).
 
-use std::fs::File;
-use std::io::BufReader;
+use std::io::{BufReader, Read};
 use std::path::{Path, PathBuf};
-
-use hound::{SampleFormat, WavReader};
 
 use crate::error::{SignalError, SignalWarning};
 use crate::stats::{Stats, check_sample_rate};
-use crate::{ReadOptions, SignalInfo, SignalReport, SignalSource, choose_channels, frames_fit};
+use crate::{
+    Input, MAX_CHANNELS, ReadOptions, SignalInfo, SignalReport, SignalSource, Units, UnitsSource,
+    choose_channels, frames_fit,
+};
 
 /// A WAV recording read frame by frame with a fixed-size buffer.
 ///
-/// Integer samples are normalised to [−1, 1) (divided by 2^(bits−1)) and multiplied by the
-/// scale (acceleration at full scale) times the unit factor; float samples are taken in the
-/// chosen units. Channel names: 3 channels are `x`, `y`, `z` by convention; otherwise `ch1` ...
-/// (`z` for mono).
+/// Integer samples are normalised to [−1, 1) (divided by the container's full scale) and
+/// multiplied by the scale (acceleration at full scale) times the unit factor; float samples are
+/// taken in the chosen units. Channel names: 3 channels are `x`, `y`, `z` by convention;
+/// otherwise `ch1` ... (`z` for mono).
 pub struct WavSource {
     path: PathBuf,
-    reader: WavReader<BufReader<File>>,
+    reader: BufReader<Input>,
     info: SignalInfo,
     float: bool,
-    /// m/s² per integer code (or per float unit).
+    /// Bytes per sample (container).
+    bytes: usize,
+    /// Mask of the padding bits below the valid bits, in the sample shifted to the top of a u32.
+    pad_mask: u32,
+    /// m/s² per i32 code (integer samples placed in the top bits) or per float unit.
     gain: f64,
-    /// Positive and negative full-scale codes (integer input).
+    /// Positive and negative full-scale codes (integer input, top-aligned i32).
     rail_hi: i32,
     rail_lo: i32,
     channels: usize,
     total_frames: u64,
     stats: Stats,
+    /// Raw bytes of one block, allocated on the first read.
+    raw: Vec<u8>,
 }
 
 impl std::fmt::Debug for WavSource {
@@ -40,70 +52,150 @@ impl std::fmt::Debug for WavSource {
     }
 }
 
-fn hound_err(path: &Path, e: hound::Error) -> SignalError {
-    match e {
-        hound::Error::IoError(io) if is_eof(&io) => SignalError::BadWav {
-            path: path.into(),
-            detail: "the header is cut short (file truncated?)".into(),
-        },
-        hound::Error::IoError(io) => crate::io_err(path, io),
-        hound::Error::FormatError(m) => SignalError::BadWav {
-            path: path.into(),
-            detail: m.to_string(),
-        },
-        hound::Error::Unsupported | hound::Error::TooWide => SignalError::UnsupportedWav {
-            path: path.into(),
-            detail: "a compressed or vendor-specific format tag, or samples wider than 32 bits"
-                .into(),
-        },
-        other => SignalError::BadWav {
-            path: path.into(),
-            detail: other.to_string(),
-        },
+/// The tail shared by the standard KSDATAFORMAT_SUBTYPE GUIDs (PCM, IEEE float).
+const GUID_TAIL: [u8; 14] = [
+    0x00, 0x00, 0x00, 0x00, 0x10, 0x00, 0x80, 0x00, 0x00, 0xAA, 0x00, 0x38, 0x9B, 0x71,
+];
+
+fn compressed(tag: u16) -> Option<&'static str> {
+    Some(match tag {
+        0x0002 => "MS ADPCM compression",
+        0x0006 | 0x0007 => "A-law / mu-law compression",
+        0x0011 => "IMA ADPCM compression",
+        0x0031 => "GSM 6.10 compression",
+        0x0050 => "MPEG audio compression",
+        0x0055 => "MP3 compression",
+        _ => return None,
+    })
+}
+
+struct Format {
+    tag: u16,
+    channels: u16,
+    sample_rate: u32,
+    block_align: u16,
+    /// Container bits (wBitsPerSample).
+    bits: u16,
+    valid_bits: u16,
+}
+
+fn parse_fmt(path: &Path, b: &[u8]) -> Result<Format, SignalError> {
+    let bad = |d: String| SignalError::BadWav {
+        path: path.into(),
+        detail: d,
+    };
+    if b.len() < 16 {
+        return Err(bad(format!("the fmt chunk has {} bytes, fewer than 16", b.len())));
     }
+    let u16at = |i: usize| u16::from_le_bytes([b[i], b[i + 1]]);
+    let mut f = Format {
+        tag: u16at(0),
+        channels: u16at(2),
+        sample_rate: u32::from_le_bytes([b[4], b[5], b[6], b[7]]),
+        block_align: u16at(12),
+        bits: u16at(14),
+        valid_bits: u16at(14),
+    };
+    if f.tag == 0xFFFE {
+        if b.len() < 40 || u16at(16) < 22 {
+            return Err(bad(
+                "WAVE_FORMAT_EXTENSIBLE header shorter than 40 bytes".into(),
+            ));
+        }
+        let valid = u16at(18);
+        // 0 valid bits: a common non-standard header meaning "all of them".
+        if valid > 0 {
+            f.valid_bits = valid;
+        }
+        if b[26..40] != GUID_TAIL {
+            return Err(SignalError::UnsupportedWav {
+                path: path.into(),
+                detail: "a vendor-specific WAVE_FORMAT_EXTENSIBLE sub-format".into(),
+            });
+        }
+        f.tag = u16at(24);
+    }
+    Ok(f)
 }
 
 impl WavSource {
     /// Opens `path` as a WAV file; see [`ReadOptions`] for channel, units and scale.
     pub fn open(path: &Path, opts: &ReadOptions) -> Result<Self, SignalError> {
+        let (_, input) = crate::open_input(path)?;
+        WavSource::from_input(path, input, opts)
+    }
+
+    pub(crate) fn from_input(
+        path: &Path,
+        input: Input,
+        opts: &ReadOptions,
+    ) -> Result<Self, SignalError> {
         opts.validate()?;
         let name = path.display().to_string();
-        // Walk the RIFF chunks once to learn the container size (bytes per sample), which
-        // hound does not expose; hound then parses and validates the header itself.
-        let bytes = container_bytes(path)?;
-        let reader = WavReader::open(path).map_err(|e| hound_err(path, e))?;
-        let spec = reader.spec();
-        let bits = spec.bits_per_sample;
-        let float = match spec.sample_format {
-            SampleFormat::Float => {
-                if (bytes, bits) != (4, 32) {
-                    return Err(SignalError::UnsupportedWav {
-                        path: path.into(),
-                        detail: format!("{bits}-bit float samples (only 32-bit float is read)"),
-                    });
+        let mut r = BufReader::with_capacity(1 << 16, input);
+        let (fmt, data_len) = read_header(path, &mut r)?;
+        let bad = |d: String| SignalError::BadWav {
+            path: path.into(),
+            detail: d,
+        };
+        let unsupported = |d: String| SignalError::UnsupportedWav {
+            path: path.into(),
+            detail: d,
+        };
+        if let Some(c) = compressed(fmt.tag) {
+            return Err(unsupported(c.into()));
+        }
+        if fmt.channels == 0 {
+            return Err(bad("the header declares 0 channels".into()));
+        }
+        let channels = fmt.channels as usize;
+        if channels > MAX_CHANNELS {
+            return Err(bad(format!(
+                "the header declares {channels} channels; at most {MAX_CHANNELS} are read (a vibration recording has 1 to a few dozen; the header is probably corrupt)"
+            )));
+        }
+        if fmt.block_align == 0 || fmt.block_align as usize % channels != 0 {
+            return Err(bad(format!(
+                "block align {} is not a whole number of bytes per sample for {channels} channels",
+                fmt.block_align
+            )));
+        }
+        let bytes = fmt.block_align as usize / channels;
+        let bits = fmt.bits;
+        let valid = fmt.valid_bits;
+        if bits as usize > 8 * bytes || bits == 0 || valid > bits {
+            return Err(bad(format!(
+                "{valid} valid bits, {bits} bits per sample and {bytes}-byte containers do not fit together"
+            )));
+        }
+        let float = match fmt.tag {
+            3 => {
+                if (bytes, valid) != (4, 32) {
+                    return Err(unsupported(format!(
+                        "{}-bit float samples (only 32-bit float is read)",
+                        8 * bytes
+                    )));
                 }
                 true
             }
-            SampleFormat::Int => {
-                if !matches!(
-                    (bytes, bits),
-                    (1, 8) | (2, 16) | (3, 24) | (4, 24) | (4, 32)
-                ) {
-                    return Err(SignalError::UnsupportedWav {
-                        path: path.into(),
-                        detail: format!(
-                            "{bits} valid bits in {bytes}-byte containers (8, 16, 24 and 32-bit PCM are read)"
-                        ),
-                    });
+            1 => {
+                if bytes > 4 {
+                    return Err(unsupported(format!(
+                        "{valid}-bit integer samples in {bytes}-byte containers (at most 32 bits are read)"
+                    )));
                 }
                 false
             }
+            t => {
+                return Err(unsupported(format!(
+                    "format tag 0x{t:04x}, which is neither PCM nor IEEE float"
+                )));
+            }
         };
-        let channels = spec.channels as usize;
-        let fs = spec.sample_rate as f64;
+        let fs = fmt.sample_rate as f64;
         let mut warnings: Vec<SignalWarning> = Vec::new();
         warnings.extend(check_sample_rate(&name, fs)?);
-        let total_frames = reader.duration() as u64;
+        let total_frames = data_len as u64 / fmt.block_align as u64;
         if total_frames == 0 {
             return Err(SignalError::Empty {
                 path: path.into(),
@@ -112,7 +204,11 @@ impl WavSource {
         }
 
         let mut notes = Vec::new();
-        let unit = opts.units.factor();
+        let (units, units_source) = match opts.units {
+            Some(u) => (u, UnitsSource::Options),
+            None => (Units::MetresPerSecondSquared, UnitsSource::Default),
+        };
+        let unit = units.factor();
         let gain = if float {
             let s = opts.scale.unwrap_or(1.0);
             if opts.scale.is_some() {
@@ -120,23 +216,32 @@ impl WavSource {
                     "32-bit float samples multiplied by the scale {s} (full scale 1.0)"
                 ));
             }
-            if unit != 1.0 {
-                notes.push("32-bit float samples in g (× 9.80665 m/s²)".into());
+            if units != Units::MetresPerSecondSquared && opts.scale.is_none() {
+                // WAV stores no unit: a batch-wide --units g meant for integer files would
+                // otherwise multiply m/s² samples by 9.81 unnoticed.
+                warnings.push(SignalWarning::Other(format!(
+                    "32-bit float samples taken in {units} because of --units: a WAV file stores no unit; havsim's own float WAVs are in m/s², so check that this one was exported in {units}"
+                )));
             }
             s * unit
         } else {
             let Some(s) = opts.scale else {
                 return Err(SignalError::MissingScale {
                     path: path.into(),
-                    bits,
+                    bits: valid,
                 });
             };
             notes.push(format!(
-                "{bits}-bit integer samples: full scale = {s} {}",
-                if unit == 1.0 { "m/s²" } else { "g" }
+                "{valid}-bit integer samples{}: full scale = {s} {units}",
+                if (valid as usize) < 8 * bytes {
+                    format!(" (left-justified in {}-bit containers)", 8 * bytes)
+                } else {
+                    String::new()
+                }
             ));
-            s * unit / 2f64.powi(bits as i32 - 1)
+            s * unit / 2f64.powi(31)
         };
+        notes.push(format!("acceleration unit {units} ({units_source})"));
         let channel_names: Vec<String> = match channels {
             1 => vec!["z".into()],
             3 => {
@@ -160,45 +265,127 @@ impl WavSource {
             axis_factor: opts.axis_factor,
             notes,
             warnings,
+            units,
+            units_source,
         };
+        let container_bits = 8 * bytes as u32;
+        let pad = container_bits - valid as u32;
+        let pad_mask = ((1u64 << pad) - 1) as u32;
+        let pad_mask = pad_mask << (32 - container_bits);
         Ok(WavSource {
             path: path.into(),
-            reader,
+            reader: r,
             info,
             float,
+            bytes,
+            pad_mask,
             gain,
-            rail_hi: if float {
-                0
-            } else {
-                ((1i64 << (bits - 1)) - 1) as i32
-            },
-            rail_lo: if float {
-                0
-            } else {
-                (-(1i64 << (bits - 1))) as i32
-            },
+            rail_hi: (i32::MAX as u32 & !(((1u64 << (32 - valid as u32)) - 1) as u32)) as i32,
+            rail_lo: i32::MIN,
             channels,
             total_frames,
             stats,
+            raw: Vec::new(),
         })
     }
 
-    fn sample_error(&self, frame: u64, ch: usize, e: hound::Error) -> SignalError {
-        match e {
-            hound::Error::IoError(io) if is_eof(&io) => SignalError::Truncated {
-                path: self.path.clone(),
-                frame,
-                time_s: frame as f64 / self.info.sample_rate_hz,
-                expected_frames: self.total_frames,
-            },
-            hound::Error::IoError(io) => crate::io_err(&self.path, io),
-            other => SignalError::BadWav {
-                path: self.path.clone(),
-                detail: format!(
-                    "sample frame {frame}, channel \"{}\": {other}",
-                    self.info.channel_names[ch]
-                ),
-            },
+    fn truncated(&self, frame: u64) -> SignalError {
+        SignalError::Truncated {
+            path: self.path.clone(),
+            frame,
+            time_s: frame as f64 / self.info.sample_rate_hz,
+            expected_frames: self.total_frames,
+        }
+    }
+}
+
+/// Walks the RIFF chunks up to `data`: returns the format and the data size. Odd-sized chunks
+/// are followed by a pad byte (RIFF); a writer that left it out is tolerated.
+fn read_header(path: &Path, r: &mut impl Read) -> Result<(Format, u32), SignalError> {
+    let bad = |d: &str| SignalError::BadWav {
+        path: path.into(),
+        detail: d.into(),
+    };
+    let io = |e: std::io::Error| crate::io_err(path, e);
+    let mut head = [0u8; 12];
+    if crate::read_up_to(r, &mut head).map_err(io)? < 12 {
+        return Err(bad("shorter than a RIFF header (12 bytes)"));
+    }
+    match &head[..4] {
+        b"RF64" => {
+            return Err(SignalError::UnsupportedWav {
+                path: path.into(),
+                detail: "RF64 (WAV larger than 4 GB)".into(),
+            });
+        }
+        b"RIFX" => {
+            return Err(SignalError::UnsupportedWav {
+                path: path.into(),
+                detail: "big-endian RIFX".into(),
+            });
+        }
+        b"RIFF" => {}
+        _ => return Err(bad("no RIFF tag at the start")),
+    }
+    if &head[8..12] != b"WAVE" {
+        return Err(bad("a RIFF file, but not of type WAVE"));
+    }
+    let cut = "the header is cut short before the data chunk (file truncated?)";
+    let mut fmt: Option<Format> = None;
+    // One byte read after an odd chunk that was not a zero pad byte: the next chunk's id.
+    let mut carry: Option<u8> = None;
+    loop {
+        let mut ch = [0u8; 8];
+        let start = match carry.take() {
+            Some(b) => {
+                ch[0] = b;
+                1
+            }
+            None => 0,
+        };
+        if crate::read_up_to(r, &mut ch[start..]).map_err(io)? < 8 - start {
+            return Err(bad(if fmt.is_none() {
+                "no fmt chunk (the header is cut short: file truncated?)"
+            } else {
+                cut
+            }));
+        }
+        let len = u32::from_le_bytes([ch[4], ch[5], ch[6], ch[7]]);
+        match &ch[..4] {
+            b"fmt " => {
+                if len > 1024 {
+                    return Err(bad("the fmt chunk is larger than 1 KB"));
+                }
+                let mut b = vec![0u8; len as usize];
+                if crate::read_up_to(r, &mut b).map_err(io)? < b.len() {
+                    return Err(bad(cut));
+                }
+                fmt = Some(parse_fmt(path, &b)?);
+            }
+            b"data" => {
+                let Some(f) = fmt else {
+                    return Err(bad("the data chunk comes before the fmt chunk"));
+                };
+                if len == u32::MAX {
+                    return Err(bad(
+                        "the header was never finalised (data size 0xFFFFFFFF): the recorder did not close the file; rewrite the header, e.g. `sox --ignore-length in.wav out.wav`",
+                    ));
+                }
+                return Ok((f, len));
+            }
+            _ => {
+                let skipped =
+                    std::io::copy(&mut r.take(len as u64), &mut std::io::sink()).map_err(io)?;
+                if skipped < len as u64 {
+                    return Err(bad(cut));
+                }
+            }
+        }
+        if len % 2 == 1 {
+            let mut p = [0u8; 1];
+            if crate::read_up_to(r, &mut p).map_err(io)? == 1 && p[0] != 0 {
+                carry = Some(p[0]);
+            }
         }
     }
 }
@@ -214,15 +401,24 @@ impl SignalSource for WavSource {
         let left = self.total_frames - self.stats.frames;
         let n = (max as u64).min(left) as usize;
         let start = self.stats.frames;
+        let align = self.bytes * c;
+        let need = n * align;
+        if self.raw.len() < need {
+            self.raw.resize(need, 0);
+        }
+        let got = crate::read_up_to(&mut self.reader, &mut self.raw[..need])
+            .map_err(|e| crate::io_err(&self.path, e))?;
+        if got < need {
+            return Err(self.truncated(start + (got / align) as u64));
+        }
+        let b = self.bytes;
         for f in 0..n {
             let frame = start + f as u64;
             for ch in 0..c {
+                let at = (f * c + ch) * b;
+                let s = &self.raw[at..at + b];
                 let x = if self.float {
-                    let v = match self.reader.samples::<f32>().next() {
-                        Some(Ok(v)) => v,
-                        Some(Err(e)) => return Err(self.sample_error(frame, ch, e)),
-                        None => return Err(self.sample_error(frame, ch, eof())),
-                    };
+                    let v = f32::from_le_bytes([s[0], s[1], s[2], s[3]]);
                     if !v.is_finite() {
                         return Err(SignalError::NonFinite {
                             path: self.path.clone(),
@@ -236,11 +432,25 @@ impl SignalSource for WavSource {
                     }
                     v as f64 * self.gain
                 } else {
-                    let v = match self.reader.samples::<i32>().next() {
-                        Some(Ok(v)) => v,
-                        Some(Err(e)) => return Err(self.sample_error(frame, ch, e)),
-                        None => return Err(self.sample_error(frame, ch, eof())),
-                    };
+                    // The sample in the top bits of a u32; 8-bit is unsigned, offset 128.
+                    let mut u = 0u32;
+                    for (k, &byte) in s.iter().enumerate() {
+                        u |= (byte as u32) << (8 * (4 - b + k));
+                    }
+                    if b == 1 {
+                        u ^= 0x8000_0000;
+                    }
+                    if u & self.pad_mask != 0 {
+                        return Err(SignalError::BadWav {
+                            path: self.path.clone(),
+                            detail: format!(
+                                "sample frame {frame}, channel \"{}\": the padding bits below the valid bits are not zero, so the samples are not left-justified in their {}-bit containers as WAVE_FORMAT_EXTENSIBLE requires (the writer probably stored them right-justified, which would read far too small)",
+                                self.info.channel_names[ch],
+                                8 * b
+                            ),
+                        });
+                    }
+                    let v = u as i32;
                     let rail = if v >= self.rail_hi {
                         1
                     } else if v <= self.rail_lo {
@@ -266,101 +476,6 @@ impl SignalSource for WavSource {
     }
 }
 
-/// hound reports a short read as `ErrorKind::Other` "Failed to read enough bytes.".
-fn is_eof(e: &std::io::Error) -> bool {
-    e.kind() == std::io::ErrorKind::UnexpectedEof
-        || (e.kind() == std::io::ErrorKind::Other && e.to_string().contains("read enough bytes"))
-}
-
-fn eof() -> hound::Error {
-    hound::Error::IoError(std::io::Error::from(std::io::ErrorKind::UnexpectedEof))
-}
-
-/// Bytes per sample (block_align / channels) from the fmt chunk, or 0 when it cannot be read
-/// (hound then reports the header error).
-fn container_bytes(path: &Path) -> Result<u16, SignalError> {
-    use std::io::{Read, Seek, SeekFrom};
-    let mut f = BufReader::new(File::open(path).map_err(|e| crate::io_err(path, e))?);
-    let mut head = [0u8; 12];
-    if f.read_exact(&mut head).is_err() {
-        return Err(SignalError::BadWav {
-            path: path.into(),
-            detail: "shorter than a RIFF header (12 bytes)".into(),
-        });
-    }
-    match &head[..4] {
-        b"RF64" => {
-            return Err(SignalError::UnsupportedWav {
-                path: path.into(),
-                detail: "RF64 (WAV larger than 4 GB)".into(),
-            });
-        }
-        b"RIFX" => {
-            return Err(SignalError::UnsupportedWav {
-                path: path.into(),
-                detail: "big-endian RIFX".into(),
-            });
-        }
-        _ => {}
-    }
-    // At most a few hundred chunks before "data"; give up quietly otherwise.
-    let mut container = 0;
-    for _ in 0..1024 {
-        let mut ch = [0u8; 8];
-        if f.read_exact(&mut ch).is_err() {
-            return Ok(container);
-        }
-        let len = u32::from_le_bytes([ch[4], ch[5], ch[6], ch[7]]);
-        match &ch[..4] {
-            b"fmt " => {
-                let mut fmt = [0u8; 16];
-                if len < 16 || f.read_exact(&mut fmt).is_err() {
-                    return Ok(0);
-                }
-                let tag = u16::from_le_bytes([fmt[0], fmt[1]]);
-                let channels = u16::from_le_bytes([fmt[2], fmt[3]]);
-                let align = u16::from_le_bytes([fmt[12], fmt[13]]);
-                let bits = u16::from_le_bytes([fmt[14], fmt[15]]);
-                let what = match (tag, bits) {
-                    (3, b) if b != 32 => {
-                        Some(format!("{b}-bit float samples (only 32-bit float is read)"))
-                    }
-                    (2, _) => Some("MS ADPCM compression".to_string()),
-                    (6, _) | (7, _) => Some("A-law / mu-law compression".to_string()),
-                    (0x55, _) => Some("MP3 compression".to_string()),
-                    _ => None,
-                };
-                if let Some(detail) = what {
-                    return Err(SignalError::UnsupportedWav {
-                        path: path.into(),
-                        detail,
-                    });
-                }
-                container = align.checked_div(channels).unwrap_or(0);
-                // the rest of the fmt chunk (extensible headers), then on to "data"
-                if f.seek(SeekFrom::Current(len as i64 - 16)).is_err() {
-                    return Ok(container);
-                }
-            }
-            b"data" => {
-                if len == u32::MAX {
-                    return Err(SignalError::BadWav {
-                        path: path.into(),
-                        detail: "the header was never finalised (data size 0xFFFFFFFF): the recorder did not close the file; rewrite the header, e.g. `sox --ignore-length in.wav out.wav`".into(),
-                    });
-                }
-                return Ok(container);
-            }
-            _ => {
-                if f.seek(SeekFrom::Current(len as i64)).is_err() {
-                    return Ok(container);
-                }
-            }
-        }
-    }
-    Ok(container)
-}
-
 #[cfg(test)]
 mod tests {
     use crate::testutil::*;
@@ -376,7 +491,8 @@ mod tests {
     #[test]
     fn every_integer_format_reads_known_samples() {
         let d = tempfile::tempdir().unwrap();
-        for (bits, bytes) in [(8u16, 1u16), (16, 2), (24, 3), (24, 4), (32, 4)] {
+        // 24 valid bits in 4-byte containers: tested with left-justified files below.
+        for (bits, bytes) in [(8u16, 1u16), (16, 2), (24, 3), (32, 4)] {
             let fsc = 1i64 << (bits - 1);
             let raw: Vec<i32> = vec![0, (fsc / 2) as i32, (-fsc) as i32, (fsc - 1) as i32, -1];
             let p = d.path().join(format!("i{bits}_{bytes}.wav"));
@@ -404,7 +520,7 @@ mod tests {
             .collect();
         let p = file(d.path(), "plain.wav", raw_wav(3, 1, 12_000, 32, &data));
         let opts = ReadOptions {
-            units: Units::StandardGravity,
+            units: Some(Units::StandardGravity),
             ..ReadOptions::default()
         };
         let sig = crate::read_file(&p, &opts).unwrap();
@@ -631,5 +747,137 @@ mod tests {
         std::fs::write(&p, &bytes).unwrap();
         let e = open(&p, &scaled(100.0)).err().unwrap();
         assert!(e.to_string().contains("never finalised"), "{e}");
+    }
+
+    fn i32_le(raw: &[i32]) -> Vec<u8> {
+        raw.iter().flat_map(|x| x.to_le_bytes()).collect()
+    }
+
+    #[test]
+    fn regression_extensible_24_in_32_is_left_justified() {
+        let d = tempfile::tempdir().unwrap();
+        let raw: Vec<i32> = vec![0, 1 << 22, -(1 << 23), (1 << 23) - 1, -1, 4_000_000];
+        let want: Vec<f64> = raw.iter().map(|&r| r as f64 / 8_388_608.0 * 100.0).collect();
+        // Left-justified, as WAVE_FORMAT_EXTENSIBLE defines: the code in the top 24 bits.
+        let left: Vec<i32> = raw.iter().map(|&r| r << 8).collect();
+        let p = file(
+            d.path(),
+            "l.wav",
+            ext_wav(1, 1, 20_000, 32, 24, &[], &i32_le(&left)),
+        );
+        let sig = crate::read_file(&p, &scaled(100.0)).unwrap();
+        assert_eq!(sig.data, want);
+        assert!(sig.info.notes.iter().any(|n| n.contains("left-justified")));
+        // The full-scale rails of the valid bits still count as clipping.
+        let rails = vec![((1 << 23) - 1) << 8; 3];
+        let p = file(d.path(), "c.wav", ext_wav(1, 1, 20_000, 32, 24, &[], &i32_le(&rails)));
+        let sig = crate::read_file(&p, &scaled(1.0)).unwrap();
+        assert_eq!(sig.report.channels[0].clipped_samples, 3);
+        // The ordinary 24-in-24 case.
+        let packed: Vec<u8> = raw.iter().flat_map(|x| x.to_le_bytes()[..3].to_vec()).collect();
+        let p = file(d.path(), "p.wav", ext_wav(1, 1, 20_000, 24, 24, &[], &packed));
+        assert_eq!(crate::read_file(&p, &scaled(100.0)).unwrap().data, want);
+        // Right-justified (non-zero padding bits) is an error, not a value 256 times too small.
+        let p = file(d.path(), "r.wav", ext_wav(1, 1, 20_000, 32, 24, &[], &i32_le(&raw)));
+        let e = crate::read_file(&p, &scaled(100.0)).err().unwrap();
+        assert!(e.to_string().contains("left-justified"), "{e}");
+        assert!(e.to_string().contains("sample frame 3"), "{e}");
+    }
+
+    #[test]
+    fn regression_many_channels_in_header_is_an_error_not_an_allocation() {
+        let d = tempfile::tempdir().unwrap();
+        // 65 535 8-bit channels, a few frames: the reader would allocate gigabytes per block.
+        let mut bytes = raw_wav(1, 1, 20_000, 8, &[0u8; 64]);
+        bytes[22..24].copy_from_slice(&65_535u16.to_le_bytes());
+        bytes[32..34].copy_from_slice(&65_535u16.to_le_bytes());
+        let p = file(d.path(), "wide.wav", bytes);
+        let e = open(&p, &scaled(1.0)).err().unwrap();
+        assert!(e.to_string().contains("65535 channels"), "{e}");
+        assert!(e.to_string().contains("1024"), "{e}");
+        // 1024 channels are read.
+        let p = file(
+            d.path(),
+            "ok.wav",
+            ext_wav(3, 1024, 20_000, 32, 32, &[], &vec![0u8; 4 * 1024 * 2]),
+        );
+        assert_eq!(open(&p, &scaled(1.0)).unwrap().info().channels(), 1024);
+    }
+
+    #[test]
+    fn regression_odd_chunk_with_pad_byte_before_data() {
+        let d = tempfile::tempdir().unwrap();
+        let data: Vec<u8> = [0.5f32, -1.5].iter().flat_map(|x| x.to_le_bytes()).collect();
+        let extra: &[(&[u8; 4], &[u8])] = &[(b"LIST", b"INFOabc"), (b"junk", b"")];
+        let p = file(d.path(), "odd.wav", ext_wav(3, 1, 20_000, 32, 32, extra, &data));
+        let sig = crate::read_file(&p, &ReadOptions::default()).unwrap();
+        assert_eq!(sig.data, vec![0.5, -1.5]);
+        // A writer that left the pad byte out is still read.
+        let mut bytes = ext_wav(3, 1, 20_000, 32, 32, extra, &data);
+        let at = bytes.windows(7).position(|w| w == b"INFOabc").unwrap() + 7;
+        bytes.remove(at);
+        let n = bytes.len() as u32 - 8;
+        bytes[4..8].copy_from_slice(&n.to_le_bytes());
+        let p = file(d.path(), "nopad.wav", bytes);
+        let sig = crate::read_file(&p, &ReadOptions::default()).unwrap();
+        assert_eq!(sig.data, vec![0.5, -1.5]);
+    }
+
+    #[test]
+    fn regression_compressed_formats_are_named() {
+        let d = tempfile::tempdir().unwrap();
+        for (tag, name) in [(0x11u16, "IMA ADPCM"), (0x31, "GSM 6.10"), (2, "MS ADPCM")] {
+            let p = file(d.path(), "c.wav", raw_wav(tag, 1, 8000, 4, &[0u8; 16]));
+            let e = open(&p, &ReadOptions::default()).err().unwrap();
+            assert!(matches!(e, SignalError::UnsupportedWav { .. }), "{e}");
+            assert!(e.to_string().contains(name), "{e}");
+        }
+        let p = file(d.path(), "x.wav", raw_wav(0x1234, 1, 8000, 16, &[0u8; 16]));
+        let e = open(&p, &ReadOptions::default()).err().unwrap();
+        assert!(e.to_string().contains("0x1234"), "{e}");
+    }
+
+    #[test]
+    fn regression_wav_rate_above_1_mhz_is_an_error() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("fast.wav");
+        wav_f32(&p, 1, 4_000_000, &[0.0; 10]);
+        let e = open(&p, &ReadOptions::default()).err().unwrap();
+        assert!(matches!(e, SignalError::SampleRateTooHigh { .. }), "{e}");
+        wav_f32(&p, 1, 200_000, &[0.0; 10]);
+        let s = open(&p, &ReadOptions::default()).unwrap();
+        assert!(
+            s.info()
+                .warnings
+                .iter()
+                .any(|w| matches!(w, SignalWarning::HighSampleRate { .. })),
+            "{:?}",
+            s.info().warnings
+        );
+    }
+
+    #[test]
+    fn regression_units_on_float_wav_is_a_warning_and_reported() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("f.wav");
+        wav_f32(&p, 1, 20_000, &[1.0, -1.0]);
+        let s = open(&p, &ReadOptions::default()).unwrap();
+        assert_eq!(s.info().units, Units::MetresPerSecondSquared);
+        assert_eq!(s.info().units_source, crate::UnitsSource::Default);
+        assert!(s.info().warnings.is_empty());
+        let o = ReadOptions {
+            units: Some(Units::StandardGravity),
+            ..ReadOptions::default()
+        };
+        let s = open(&p, &o).unwrap();
+        assert_eq!(s.info().units_source, crate::UnitsSource::Options);
+        assert!(
+            s.info()
+                .warnings
+                .iter()
+                .any(|w| w.to_string().contains("stores no unit")),
+            "{:?}",
+            s.info().warnings
+        );
     }
 }

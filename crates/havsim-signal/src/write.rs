@@ -373,6 +373,8 @@ mod tests {
                 axis_factor: 1.0,
                 notes: vec![],
                 warnings: vec![],
+                units: crate::Units::MetresPerSecondSquared,
+                units_source: crate::UnitsSource::Internal,
             },
             data,
         )

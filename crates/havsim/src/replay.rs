@@ -850,6 +850,8 @@ mod tests {
             axis_factor: 1.0,
             notes: vec![],
             warnings: vec![],
+            units: havsim_signal::Units::MetresPerSecondSquared,
+            units_source: havsim_signal::UnitsSource::Internal,
         };
         let mut src = MemorySource::new(info, data).unwrap();
         let r = replay(

@@ -314,13 +314,13 @@ impl Scenario {
                         ));
                     }
                     let units = match &t.units {
-                        None => Units::default(),
-                        Some(u) => u.get_ref().parse::<Units>().map_err(|e| {
+                        None => None,
+                        Some(u) => Some(u.get_ref().parse::<Units>().map_err(|e| {
                             err(
                                 Some(line_of(text, u.span().start)),
                                 format!("tool '{}', key 'units': {e}", t.name),
                             )
-                        })?,
+                        })?),
                     };
                     let read = ReadOptions {
                         channel: t.channel.clone(),
@@ -328,6 +328,7 @@ impl Scenario {
                         scale: t.scale,
                         sample_rate_hz: t.sample_rate_hz,
                         axis_factor: t.axis_factor.unwrap_or(1.0),
+                        ..ReadOptions::default()
                     };
                     read.validate()
                         .map_err(|e| tool_err("signal options", e.to_string()))?;

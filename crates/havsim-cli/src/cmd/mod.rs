@@ -40,9 +40,10 @@ pub struct SignalArgs {
     /// the only channel; with several, z (or the last one, z by convention).
     #[arg(long, value_name = "N|NAME")]
     pub channel: Option<String>,
-    /// Units of float WAV samples and CSV values: m/s2 or g.
-    #[arg(long, default_value = "m/s2", value_name = "m/s2|g")]
-    pub units: String,
+    /// Units of float WAV samples and CSV values: m/s2, g or mm/s2. Default: the unit in the
+    /// CSV header (`X [g]`), else m/s2; a header unit that contradicts --units is an error.
+    #[arg(long, value_name = "m/s2|g|mm/s2")]
+    pub units: Option<String>,
     /// Acceleration at full scale, in --units: required for integer WAV files.
     #[arg(long, value_name = "A")]
     pub scale: Option<f64>,
@@ -52,6 +53,16 @@ pub struct SignalArgs {
     /// ISO 5349-2 factor (1.0–1.7) to estimate a_hv from a single measured axis.
     #[arg(long, default_value_t = 1.0, value_name = "K")]
     pub axis_factor: f64,
+    /// CSV time column, by name or 1-based number. Default: recognised by name (time, t,
+    /// Zeit, Temps, Tiempo, Timestamp ...).
+    #[arg(long = "time-col", value_name = "NAME|N")]
+    pub time_column: Option<String>,
+    /// Unit of the CSV time column: s, ms or us. Default: from its header (`[ms]`, `_ms`), else s.
+    #[arg(long = "time-unit", value_name = "s|ms|us")]
+    pub time_unit: Option<String>,
+    /// CSV numbers use a decimal comma (0,25); recognised without it when the delimiter is ; or tab.
+    #[arg(long = "decimal-comma")]
+    pub decimal_comma: bool,
 }
 
 impl SignalArgs {
@@ -59,10 +70,13 @@ impl SignalArgs {
     pub fn read_options(&self) -> anyhow::Result<havsim_signal::ReadOptions> {
         Ok(havsim_signal::ReadOptions {
             channel: self.channel.clone(),
-            units: self.units.parse()?,
+            units: self.units.as_deref().map(str::parse).transpose()?,
             scale: self.scale,
             sample_rate_hz: self.sample_rate_hz,
             axis_factor: self.axis_factor,
+            time_column: self.time_column.clone(),
+            time_unit: self.time_unit.as_deref().map(str::parse).transpose()?,
+            decimal_comma: self.decimal_comma,
         })
     }
 }
