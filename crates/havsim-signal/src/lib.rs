@@ -522,7 +522,14 @@ pub fn axis_of(name: &str) -> Option<usize> {
     if let Some(i) = s.find(['(', '[']) {
         s.truncate(i);
     }
-    let s = s.trim();
+    let mut s = s.trim();
+    for suffix in ["axis", "achse", "axe", "eje"] {
+        if let Some(stem) = s.strip_suffix(suffix)
+            && stem.ends_with([' ', '-', '_'])
+        {
+            s = stem.trim_end_matches([' ', '-', '_']);
+        }
+    }
     let last = s.chars().last()?;
     let idx = match last {
         'x' => 0,
@@ -770,4 +777,90 @@ pub(crate) fn frames_fit(len: usize, channels: usize) -> Result<usize, SignalErr
         )));
     }
     Ok(n)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testutil::*;
+
+    /// Writes `bytes` into a new FIFO from another thread and opens it with a timeout: a
+    /// reader that opens its input twice would wait for a second writer for ever.
+    #[cfg(unix)]
+    fn through_fifo(name: &str, bytes: Vec<u8>, opts: ReadOptions) -> Result<Signal, SignalError> {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join(name);
+        let ok = std::process::Command::new("mkfifo").arg(&p).status().unwrap();
+        assert!(ok.success());
+        let wp = p.clone();
+        std::thread::spawn(move || {
+            use std::io::Write;
+            let mut f = std::fs::OpenOptions::new().write(true).open(&wp).unwrap();
+            // A closed reader (an error) is fine here.
+            let _ = f.write_all(&bytes);
+        });
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let _ = tx.send(read_file(&p, &opts));
+        });
+        let r = rx
+            .recv_timeout(std::time::Duration::from_secs(20))
+            .expect("reading a FIFO must not hang");
+        drop(d);
+        r
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn regression_fifo_with_one_writer_does_not_hang() {
+        let csv = csv_text(10_000.0, &["z"], 3000, |i, _| (i % 7) as f64);
+        let sig = through_fifo("s.csv", csv.into_bytes(), ReadOptions::default()).unwrap();
+        assert_eq!(sig.frames(), 3000);
+        // WAV streams without seeking, so a pipe works too.
+        let d = tempfile::tempdir().unwrap();
+        let w = d.path().join("f.wav");
+        wav_f32(&w, 3, 20_000, &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+        let sig = through_fifo("w", std::fs::read(&w).unwrap(), ReadOptions::default()).unwrap();
+        assert_eq!(sig.data, vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+    }
+
+    #[test]
+    fn regression_utf16_csv_is_named() {
+        let d = tempfile::tempdir().unwrap();
+        let text = "time,z\r\n0,1\r\n0.0001,2\r\n";
+        let le: Vec<u8> = [0xFF, 0xFE]
+            .into_iter()
+            .chain(text.encode_utf16().flat_map(|u| u.to_le_bytes()))
+            .collect();
+        let be_no_bom: Vec<u8> = text.encode_utf16().flat_map(|u| u.to_be_bytes()).collect();
+        for (name, bytes, want) in [("le.csv", le, "little"), ("be.csv", be_no_bom, "big")] {
+            let p = file(d.path(), name, bytes);
+            let e = open(&p, &ReadOptions::default()).err().unwrap();
+            let m = e.to_string();
+            assert!(m.contains("UTF-16") && m.contains(want) && m.contains("UTF-8"), "{m}");
+        }
+    }
+
+    #[test]
+    fn excerpts_are_short_and_escaped() {
+        assert_eq!(excerpt("a\tb\x1b"), "a\\tb\\u{1b}");
+        let long = "x".repeat(100);
+        assert_eq!(excerpt(&long).chars().count(), EXCERPT_CHARS + 1);
+    }
+
+    #[test]
+    fn axis_names_of_loggers() {
+        for (n, a) in [
+            ("X", 0),
+            ("acc_x", 0),
+            ("Accel X", 0),
+            ("ay", 1),
+            ("a_z [m/s²]", 2),
+            ("Y axis", 1),
+            ("z-axis", 2),
+        ] {
+            assert_eq!(axis_of(n), Some(a), "{n}");
+        }
+        assert_eq!(axis_of("max"), None);
+    }
 }
