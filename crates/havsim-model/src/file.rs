@@ -52,6 +52,21 @@ impl Unit {
         })
     }
 
+    /// Accepted magnitudes `(low, high)` in this unit: a value is 0 or within them. Every
+    /// published hand-arm and glove model lies inside by orders of magnitude (docs/limits.md);
+    /// values outside (1e-300 kg, 1e300 N/m) only make the linear algebra overflow or hang.
+    pub fn range(self) -> (f64, f64) {
+        match self {
+            Unit::Kilogram => (1e-6, 1e4),
+            Unit::KilogramMetreSquared => (1e-9, 1e3),
+            Unit::Metre => (1e-4, 10.0),
+            Unit::NewtonPerMetre => (1e-3, 1e12),
+            Unit::NewtonSecondPerMetre => (1e-6, 1e9),
+            Unit::NewtonMetrePerRadian => (1e-3, 1e10),
+            Unit::NewtonMetreSecondPerRadian => (1e-6, 1e7),
+        }
+    }
+
     /// The canonical spelling, as havsim prints it.
     pub fn symbol(self) -> &'static str {
         match self {
@@ -251,14 +266,50 @@ fn toml_error(file: &str, text: &str, err: toml::de::Error) -> ModelError {
     ModelError::new(file, line, err.message().trim().to_string())
 }
 
+/// Largest model, glove or scenario file read, bytes (the built-in files are ~5 KB).
+pub const MAX_FILE_BYTES: u64 = 16 * 1024 * 1024;
+
+/// Most coordinates (degrees of freedom) a network may have: planning costs O(n⁴) (100
+/// coordinates took 81 s); the built-in gloved network has 8.
+pub const MAX_COORDINATES: usize = 40;
+
+/// Most elements a network may have.
+pub const MAX_ELEMENTS: usize = 400;
+
+/// Largest |coefficient| of a plain number in a deflection (dimensionless); 0 or at least
+/// 1/this.
+pub const MAX_DEFLECTION_COEFFICIENT: f64 = 1e3;
+
+/// Reads a regular UTF-8 text file of at most `limit` bytes; the error says what is wrong
+/// (the caller adds the file name).
+pub fn read_limited(path: &Path, limit: u64) -> Result<String, String> {
+    use std::io::Read;
+    let meta = std::fs::metadata(path).map_err(|e| format!("cannot read the file: {e}"))?;
+    if !meta.is_file() {
+        return Err(
+            "not a regular file (a directory, device or pipe); give the path of a text file"
+                .to_string(),
+        );
+    }
+    let file = std::fs::File::open(path).map_err(|e| format!("cannot read the file: {e}"))?;
+    let mut bytes = Vec::new();
+    // take(limit + 1): a file that grows while read, or lies about its size, still stops here
+    file.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| format!("cannot read the file: {e}"))?;
+    if bytes.len() as u64 > limit {
+        return Err(format!(
+            "larger than {} MB, the limit for this kind of file; is it the right file?",
+            limit / (1024 * 1024)
+        ));
+    }
+    String::from_utf8(bytes)
+        .map_err(|e| format!("not UTF-8 text (invalid byte at offset {}); save it as UTF-8", e.utf8_error().valid_up_to()))
+}
+
 fn read_text(path: &Path) -> Result<String, ModelError> {
-    std::fs::read_to_string(path).map_err(|e| {
-        ModelError::new(
-            &path.display().to_string(),
-            None,
-            format!("cannot read the file: {e}"),
-        )
-    })
+    read_limited(path, MAX_FILE_BYTES)
+        .map_err(|m| ModelError::new(&path.display().to_string(), None, m))
 }
 
 fn parse_parameters(
@@ -299,6 +350,19 @@ fn parse_parameters(
                 ),
             ));
         }
+        let (lo, hi) = unit.range();
+        if p.value != 0.0 && !(lo..=hi).contains(&p.value) {
+            return Err(ModelError::new(
+                file,
+                Some(line),
+                format!(
+                    "parameter '{name}' = {} {} is outside the physically sensible range: give 0 or a value from {lo:e} to {hi:e} {} (docs/limits.md)",
+                    p.value,
+                    unit.symbol(),
+                    unit.symbol()
+                ),
+            ));
+        }
         out.insert(
             name,
             Parameter {
@@ -314,6 +378,28 @@ fn parse_parameters(
 }
 
 fn parse_network(file: &str, text: &str, raw: RawNetwork) -> Result<Network, ModelError> {
+    if raw.coordinates.len() > MAX_COORDINATES {
+        let line = line_of(text, raw.coordinates[MAX_COORDINATES].span().start);
+        return Err(ModelError::new(
+            file,
+            Some(line),
+            format!(
+                "the network has {} coordinates; havsim simulates at most {MAX_COORDINATES} (planning time grows with the fourth power of their number)",
+                raw.coordinates.len()
+            ),
+        ));
+    }
+    if raw.elements.len() > MAX_ELEMENTS {
+        let line = line_of(text, raw.elements[MAX_ELEMENTS].span().start);
+        return Err(ModelError::new(
+            file,
+            Some(line),
+            format!(
+                "the network has {} elements; at most {MAX_ELEMENTS} are accepted",
+                raw.elements.len()
+            ),
+        ));
+    }
     let mut coordinates = Vec::<CoordinateSpec>::new();
     for c in raw.coordinates {
         let line = line_of(text, c.span().start);
@@ -405,14 +491,21 @@ fn parse_network(file: &str, text: &str, raw: RawNetwork) -> Result<Network, Mod
                 ));
             }
             let coef = match coef {
-                RawCoefficient::Number(v) if v.is_finite() => Coefficient::Number(v),
-                RawCoefficient::Number(_) => {
+                RawCoefficient::Number(v)
+                    if v == 0.0
+                        || (v.abs() >= 1.0 / MAX_DEFLECTION_COEFFICIENT
+                            && v.abs() <= MAX_DEFLECTION_COEFFICIENT) =>
+                {
+                    Coefficient::Number(v)
+                }
+                RawCoefficient::Number(v) => {
                     return Err(ModelError::new(
                         file,
                         Some(line),
                         format!(
-                            "element '{}': coefficient of '{coord}' is not finite",
-                            e.name
+                            "element '{}': coefficient {v} of '{coord}' is not 0 or a number whose magnitude is from {:e} to {MAX_DEFLECTION_COEFFICIENT:e}",
+                            e.name,
+                            1.0 / MAX_DEFLECTION_COEFFICIENT
                         ),
                     ));
                 }

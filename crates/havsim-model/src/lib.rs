@@ -29,7 +29,10 @@ use nalgebra::{Complex, DMatrix, DVector};
 
 pub use assembly::{Coordinate, Element, Matrices};
 pub use error::ModelError;
-pub use file::{BUILTIN_GLOVES, Glove, ModelFile, Parameter, Unit};
+pub use file::{
+    BUILTIN_GLOVES, Glove, MAX_COORDINATES, MAX_FILE_BYTES, ModelFile, Parameter, Unit,
+    read_limited,
+};
 pub use modes::Modes;
 pub use state_space::StateSpace;
 

@@ -300,21 +300,22 @@ fn rigid_glove_limit_gives_the_bare_model() {
 [glove]
 name = "rigid"
 [parameters]
-m1 = { value = 1e-9, unit = "kg" }
+m1 = { value = 1e-6, unit = "kg" }
 m2 = { value = 0, unit = "kg" }
 m3 = { value = 0, unit = "kg" }
-m4 = { value = 1e-9, unit = "kg" }
+m4 = { value = 1e-6, unit = "kg" }
 m5 = { value = 0, unit = "kg" }
 m6 = { value = 0, unit = "kg" }
 c4 = { value = 0, unit = "N s/m" }
 c5 = { value = 0, unit = "N s/m" }
 c6 = { value = 0, unit = "N s/m" }
 c7 = { value = 0, unit = "N s/m" }
-k4 = { value = 1e13, unit = "N/m" }
-k5 = { value = 1e13, unit = "N/m" }
+k4 = { value = 1e12, unit = "N/m" }
+k5 = { value = 1e12, unit = "N/m" }
 k6 = { value = 0, unit = "N/m" }
 k7 = { value = 0, unit = "N/m" }
 "#;
+    // the smallest mass and stiffest spring a file accepts (Unit::range)
     let glove = Glove::parse(text, "rigid.toml").unwrap();
     let mut file = ModelFile::builtin();
     // skin masses -> 0

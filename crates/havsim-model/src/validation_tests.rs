@@ -221,3 +221,100 @@ fn glove_cannot_be_called_bare() {
     .unwrap_err();
     assert!(e.message.contains("reserved"), "{e}");
 }
+
+/// A chain of `n` masses on springs, the first one on the handle.
+fn chain_model(n: usize) -> String {
+    let mut t = String::from(
+        "[model]\nname = \"chain\"\n[parameters]\nm = { value = 0.1, unit = \"kg\" }\nk = { value = 1e4, unit = \"N/m\" }\nc = { value = 10, unit = \"N s/m\" }\n[bare]\ncoordinates = [\n",
+    );
+    for i in 0..n {
+        let site = if i == 0 { ", site = \"fingers\"" } else { "" };
+        t += &format!("  {{ name = \"z{i}\", kind = \"translation\", inertia = [\"m\"]{site} }},\n");
+    }
+    t += "]\nelements = [\n  { name = \"e0\", k = \"k\", c = \"c\", deflection = { z0 = 1, z_hh = -1 } },\n";
+    for i in 1..n {
+        t += &format!(
+            "  {{ name = \"e{i}\", k = \"k\", c = \"c\", deflection = {{ z{i} = 1, z{} = -1 }} }},\n",
+            i - 1
+        );
+    }
+    t + "]\n"
+}
+
+#[test]
+fn regression_absurd_parameter_magnitudes_hang_the_planner() {
+    // 1e300 N/m, 1e-300 kg, 1e300 kg: each names the file and the line, and the range
+    for (name, old, new) in [
+        ("k1", "value = 9216,", "value = 1e300,"),
+        ("m_f", "value = 0.019,", "value = 1e-300,"),
+        ("m_b", "value = 29.51,", "value = 1e300,"),
+        ("c1", "value = 23.85,", "value = 1e10,"),
+        ("l_us", "value = 0.1156,", "value = 1e5,"),
+    ] {
+        let text = MODEL.replacen(old, new, 1);
+        assert_ne!(text, MODEL, "{name}");
+        let e = model_err(&text);
+        assert_eq!(e.file, "my-model.toml");
+        assert_eq!(e.line, Some(line_containing(&text, new)), "{e}");
+        assert!(
+            e.message.contains(name) && e.message.contains("range"),
+            "{e}"
+        );
+    }
+    // a glove's k = 1e300 and c = 1e15 (D5, D6, D12)
+    for (old, new) in [
+        ("k4 = { value = 327301,", "k4 = { value = 1e300,"),
+        ("c4 = { value = 57,", "c4 = { value = 1e15,"),
+        ("m4 = { value = 0.0673,", "m4 = { value = 1e-300,"),
+    ] {
+        let text = AIR.replacen(old, new, 1);
+        assert_ne!(text, AIR, "{old}");
+        let e = glove_err(&text);
+        assert_eq!(e.line, Some(line_containing(&text, new)), "{e}");
+        assert!(e.message.contains("range"), "{e}");
+    }
+    // zero stays allowed (glove masses and k6 are 0 in the built-in gloves)
+    assert!(Model::for_glove("gel-filled").is_ok());
+}
+
+#[test]
+fn regression_absurd_deflection_coefficient() {
+    let text = MODEL.replacen("deflection = { z_f = 1, z_hh = -1 }", "deflection = { z_f = 1e300, z_hh = -1 }", 1);
+    assert_ne!(text, MODEL);
+    let e = model_err(&text);
+    assert_eq!(e.line, Some(line_containing(&text, "1e300")), "{e}");
+}
+
+#[test]
+fn regression_hundred_dof_model_takes_minutes() {
+    assert!(ModelFile::parse(&chain_model(crate::MAX_COORDINATES), "c.toml")
+        .and_then(|f| Model::build(&f, None))
+        .is_ok());
+    let text = chain_model(100);
+    let e = model_err(&text);
+    assert!(e.message.contains("100 coordinates") && e.message.contains("40"), "{e}");
+    assert_eq!(e.line, Some(line_containing(&text, "\"z40\"")), "{e}");
+}
+
+#[test]
+fn regression_unbounded_model_file_read() {
+    // /dev/zero (D8) is not a regular file; a 17 MB file is over the cap
+    if std::path::Path::new("/dev/zero").exists() {
+        let e = ModelFile::from_path(std::path::Path::new("/dev/zero")).unwrap_err();
+        assert!(e.message.contains("not a regular file"), "{e}");
+        let e = Glove::resolve("/dev/zero").unwrap_err();
+        assert!(e.message.contains("not a regular file"), "{e}");
+    }
+    let dir = std::env::temp_dir().join(format!("havsim-model-big-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("big.toml");
+    let mut text = AIR.to_string();
+    text.push_str(&"#".repeat(crate::MAX_FILE_BYTES as usize + 1 - text.len()));
+    std::fs::write(&path, &text).unwrap();
+    let e = Glove::resolve(path.to_str().unwrap()).unwrap_err();
+    assert!(e.message.contains("16 MB"), "{e}");
+    // just under the cap is read
+    std::fs::write(&path, &text[..crate::MAX_FILE_BYTES as usize]).unwrap();
+    assert!(Glove::resolve(path.to_str().unwrap()).is_ok());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

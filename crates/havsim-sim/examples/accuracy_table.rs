@@ -17,11 +17,17 @@ fn main() {
         for g in ["bare", "air-bladder", "gel-filled"] {
             let m = Model::for_glove(g).unwrap();
             let sites = m.sites();
-            let c = Simulator::new(&m, &sites, fs, Integrator::Exact)
+            // the table shows errors above the 5 % refusal limit too
+            let study = Options {
+                max_magnitude_error: f64::INFINITY,
+                ..Options::default()
+            };
+            let c = Simulator::with_options(&m, &sites, fs, Integrator::Exact, study)
                 .unwrap()
                 .accuracy();
             let opt = Options {
                 band_correction: false,
+                ..study
             };
             let p = Simulator::with_options(&m, &sites, fs, Integrator::Exact, opt)
                 .unwrap()

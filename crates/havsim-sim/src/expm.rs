@@ -80,18 +80,44 @@ pub(crate) fn balance(a: &DMatrix<f64>) -> Vec<f64> {
 
 /// e^A for a real square matrix, accurate to a few units of roundoff relative to ‖e^A‖ for the
 /// well-behaved (stable, balanced) matrices the simulator builds.
+///
+/// # Panics
+/// If `a` is not square or e^A cannot be computed (a non-finite entry); the simulator itself
+/// uses the fallible form.
 pub fn expm(a: &DMatrix<f64>) -> DMatrix<f64> {
+    assert_eq!(a.nrows(), a.ncols(), "expm needs a square matrix");
+    match try_expm(a) {
+        Some(e) => e,
+        None => panic!("expm: the matrix has a non-finite entry or e^A overflows"),
+    }
+}
+
+/// Most squarings: ‖A‖₁ up to 5.4·2¹⁰⁰ (far beyond any planned model, whose stiffest entries
+/// times T stay below ~1e15).
+const MAX_SQUARINGS: i32 = 100;
+
+/// [`expm`] that returns `None` instead of panicking: a non-square or non-finite matrix, a norm
+/// needing more than [`MAX_SQUARINGS`], a singular Padé denominator or a non-finite result.
+pub(crate) fn try_expm(a: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     let n = a.nrows();
-    assert_eq!(n, a.ncols(), "expm needs a square matrix");
+    if n != a.ncols() || a.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
     let d = balance(a);
     // Ab = D⁻¹ A D
     let ab = DMatrix::from_fn(n, n, |i, j| a[(i, j)] * d[j] / d[i]);
     let nrm = norm1(&ab);
+    if !nrm.is_finite() {
+        return None;
+    }
     let s = if nrm > THETA13 {
         (nrm / THETA13).log2().ceil() as i32
     } else {
         0
     };
+    if s > MAX_SQUARINGS {
+        return None;
+    }
     let scale = 0.5f64.powi(s);
     let x = &ab * scale;
     let id = DMatrix::<f64>::identity(n, n);
@@ -108,15 +134,13 @@ pub fn expm(a: &DMatrix<f64>) -> DMatrix<f64> {
         + &id * b[0];
     let p = &v + &u;
     let q = &v - &u;
-    let mut r = q
-        .lu()
-        .solve(&p)
-        .expect("Padé denominator is singular: the matrix has a non-finite entry");
+    let mut r = q.lu().solve(&p)?;
     for _ in 0..s {
         r = &r * &r;
     }
     // e^A = D e^{Ab} D⁻¹
-    DMatrix::from_fn(n, n, |i, j| r[(i, j)] * d[i] / d[j])
+    let e = DMatrix::from_fn(n, n, |i, j| r[(i, j)] * d[i] / d[j]);
+    e.iter().all(|v| v.is_finite()).then_some(e)
 }
 
 #[cfg(test)]

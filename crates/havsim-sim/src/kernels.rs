@@ -122,10 +122,16 @@ pub(crate) struct DopriKernel {
     u2: f64,
     /// Largest |u| so far: sets the absolute tolerance.
     u_scale: f64,
+    /// The model's name, for errors.
+    name: String,
+    /// Samples stepped since the start or the last reset.
+    sample: u64,
+    /// The first failure (sample, ode_solvers' message): outputs are NaN from there on.
+    failed: Option<(u64, String)>,
 }
 
 impl DopriKernel {
-    pub fn new(plan: &Plan) -> DopriKernel {
+    pub fn new(plan: &Plan, name: &str) -> DopriKernel {
         DopriKernel {
             a: plan.a.clone(),
             b: plan.b.clone(),
@@ -136,6 +142,9 @@ impl DopriKernel {
             u1: 0.0,
             u2: 0.0,
             u_scale: 0.0,
+            name: name.to_string(),
+            sample: 0,
+            failed: None,
         }
     }
 
@@ -144,12 +153,31 @@ impl DopriKernel {
         self.u1 = 0.0;
         self.u2 = 0.0;
         self.u_scale = 0.0;
+        self.sample = 0;
+        self.failed = None;
+    }
+
+    pub fn status(&self) -> Result<(), crate::SimError> {
+        match &self.failed {
+            None => Ok(()),
+            Some((sample, reason)) => Err(crate::SimError::Integration {
+                model: self.name.clone(),
+                sample: *sample,
+                reason: reason.clone(),
+            }),
+        }
     }
 
     pub fn process(&mut self, input: &[f64], output: &mut [f64]) {
         let len = input.len();
         for (k, &u) in input.iter().enumerate() {
             self.u_scale = self.u_scale.max(u.abs());
+            if self.failed.is_some() {
+                for r in 0..self.e.len() {
+                    output[r * len + k] = f64::NAN;
+                }
+                continue;
+            }
             if self.u_scale > 0.0 {
                 let sys = Interval {
                     a: &self.a,
@@ -163,11 +191,21 @@ impl DopriKernel {
                 // Sparse output: the state at every accepted step; the last one is x(T).
                 // (Dense output would interpolate the final point; see docs/simulation.md.)
                 solver.set_output(OutputType::Sparse);
-                solver
-                    .integrate()
-                    .expect("Dopri5 failed on a sample interval");
-                self.x
-                    .copy_from(solver.y_out().last().expect("at least the final state"));
+                let outcome = solver.integrate();
+                match (outcome, solver.y_out().last()) {
+                    (Ok(_), Some(x)) => self.x.copy_from(x),
+                    (Err(e), _) => self.failed = Some((self.sample, e.to_string())),
+                    (Ok(_), None) => {
+                        self.failed = Some((self.sample, "no state at the end of the interval".into()))
+                    }
+                }
+                if self.failed.is_some() {
+                    for r in 0..self.e.len() {
+                        output[r * len + k] = f64::NAN;
+                    }
+                    self.sample += 1;
+                    continue;
+                }
             }
             for r in 0..self.e.len() {
                 let y = self.c.row(r).dot(&self.x.transpose());
@@ -176,6 +214,7 @@ impl DopriKernel {
             }
             self.u2 = self.u1;
             self.u1 = u;
+            self.sample += 1;
         }
     }
 }

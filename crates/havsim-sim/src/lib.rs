@@ -57,6 +57,17 @@ pub const FULL_ACCURACY_SAMPLE_RATE_HZ: f64 = 10_000.0;
 /// Accuracy target on the magnitude over 6.3–1250 Hz (fraction): 0.5 %.
 pub const ACCURACY_TARGET: f64 = 0.005;
 
+/// Highest sample rate accepted, Hz: 1 MHz (vibration recorders sample at ≤ 100 kHz).
+pub const MAX_SAMPLE_RATE_HZ: f64 = 1e6;
+
+/// Largest measured magnitude error (fraction, 5 %) for which a simulator is planned; a worse
+/// discretisation is an error ([`SimError::Inaccurate`]), never a number.
+pub const MAX_MAGNITUDE_ERROR: f64 = 0.05;
+
+/// Dopri5 is refused when the fastest mode times the sample interval, |λ|·T, exceeds this: it
+/// would need ~|λ|·T/3.3 steps per sample (and ode_solvers stops after 100 000).
+pub const DOPRI5_MAX_STIFFNESS: f64 = 3300.0;
+
 /// How the state is advanced from one sample to the next.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum Integrator {
@@ -123,6 +134,71 @@ pub enum SimError {
     /// The sample rate is not a finite positive number.
     #[error("sample rate {0} Hz is not a finite positive number")]
     InvalidSampleRate(f64),
+    /// The sample rate is above [`MAX_SAMPLE_RATE_HZ`].
+    #[error(
+        "sample rate {sample_rate_hz} Hz is too high: havsim simulates at most {max} Hz (is the rate in the file right?)",
+        max = MAX_SAMPLE_RATE_HZ
+    )]
+    SampleRateTooHigh {
+        /// The rate asked for, Hz.
+        sample_rate_hz: f64,
+    },
+    /// Planning failed numerically (non-finite matrices, a decomposition that did not converge).
+    #[error(
+        "the {model} model cannot be simulated: {reason}; check its parameters against the ranges in docs/limits.md"
+    )]
+    Numerical {
+        /// The model (`bare` or the glove's name).
+        model: String,
+        /// What failed.
+        reason: String,
+    },
+    /// The discretisation misses the model's frequency response by more than
+    /// [`MAX_MAGNITUDE_ERROR`].
+    #[error(
+        "the {model} model cannot be simulated at {sample_rate_hz} Hz: the discrete simulation would be {pct:.1} % off the model's frequency response (worst at {worst_freq_hz} Hz, {worst_site}; the limit is 5 %); {hint}",
+        pct = 100.0 * max_magnitude_error
+    )]
+    Inaccurate {
+        /// The model.
+        model: String,
+        /// The sample rate, Hz.
+        sample_rate_hz: f64,
+        /// Worst magnitude error, fraction (infinite when the response is not finite).
+        max_magnitude_error: f64,
+        /// Where, Hz.
+        worst_freq_hz: f64,
+        /// At which site.
+        worst_site: Site,
+        /// What to do.
+        hint: String,
+    },
+    /// Dopri5 would need far too many steps (a stiff model); the exact step handles it.
+    #[error(
+        "the {model} model is too stiff for --integrator dopri5 at {sample_rate_hz} Hz (its fastest mode decays at {fastest:.3e} 1/s, about {steps:.0} Dopri5 steps per sample); use --integrator exact"
+    )]
+    TooStiffForDopri5 {
+        /// The model.
+        model: String,
+        /// The sample rate, Hz.
+        sample_rate_hz: f64,
+        /// Largest |λ| of A, 1/s.
+        fastest: f64,
+        /// Estimated steps per sample.
+        steps: f64,
+    },
+    /// Dopri5 failed while integrating.
+    #[error(
+        "the {model} model: Dopri5 failed at sample {sample}: {reason}; use --integrator exact"
+    )]
+    Integration {
+        /// The model.
+        model: String,
+        /// 0-based sample index since the start (or the last reset).
+        sample: u64,
+        /// ode_solvers' message.
+        reason: String,
+    },
     /// No output site was asked for.
     #[error("no output sites: name at least one site to simulate")]
     NoSites,
@@ -143,15 +219,20 @@ pub enum SimError {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Options {
     /// Fit the band correction (default true). Off, the simulator is the plain exact
-    /// first-order-hold discretisation (−5 % at 1250 Hz at 10 kHz): useful to compare with
-    /// other FOH simulators (scipy's `lsim`) or to see a step as an exact one-sample ramp.
+    /// first-order-hold discretisation (−5.2 % at 1250 Hz at 10 kHz, so below ~11 kHz it needs a
+    /// raised `max_magnitude_error`): useful to compare with other FOH simulators (scipy's
+    /// `lsim`) or to see a step as an exact one-sample ramp.
     pub band_correction: bool,
+    /// Largest measured magnitude error accepted (fraction; default [`MAX_MAGNITUDE_ERROR`]).
+    /// Raise it only to study a discretisation, never for results.
+    pub max_magnitude_error: f64,
 }
 
 impl Default for Options {
     fn default() -> Options {
         Options {
             band_correction: true,
+            max_magnitude_error: MAX_MAGNITUDE_ERROR,
         }
     }
 }
@@ -169,6 +250,82 @@ fn check_rate(fs: f64) -> Result<(), SimError> {
     }
     if fs < MIN_SAMPLE_RATE_HZ {
         return Err(SimError::SampleRateTooLow { sample_rate_hz: fs });
+    }
+    if fs > MAX_SAMPLE_RATE_HZ {
+        return Err(SimError::SampleRateTooHigh { sample_rate_hz: fs });
+    }
+    Ok(())
+}
+
+/// Plans `ss` (the model's chosen sites) and checks the result: finite, and within
+/// `options.max_magnitude_error` of the model's own (second-order) frequency response, an
+/// independent route to the truth that stays accurate where the state-space form does not.
+fn plan_checked(
+    model: &Model,
+    ss: &StateSpace,
+    fs: f64,
+    options: Options,
+) -> Result<Plan, SimError> {
+    let numerical = |reason: String| SimError::Numerical {
+        model: model.name.clone(),
+        reason,
+    };
+    let mut plan = Plan::new(ss, fs, options.band_correction).map_err(numerical)?;
+    let rows: Vec<usize> = ss
+        .outputs
+        .iter()
+        .map(|&s| model.coordinate_of(s))
+        .collect::<Option<_>>()
+        .ok_or_else(|| numerical("an output site has no coordinate".into()))?;
+    let acc = plan.measure_by(&THIRD_OCTAVE_CENTRES_HZ, |f| {
+        let q = model.frequency_response(f)?;
+        Some(rows.iter().map(|&i| q[i]).collect())
+    });
+    // keep the worse of the two measurements (state space and second-order form)
+    if !(acc.max_magnitude_error <= plan.accuracy.max_magnitude_error) {
+        plan.accuracy = acc;
+    }
+    let acc = plan.accuracy;
+    if !(acc.max_magnitude_error <= options.max_magnitude_error) {
+        let hint = if fs < FULL_ACCURACY_SAMPLE_RATE_HZ {
+            "sample at 10 kHz or more (the W_h band reaches 1400 Hz)".to_string()
+        } else {
+            "the model is too stiff for this sample rate (modes far above the Nyquist frequency, e.g. glove stiffness or damping far beyond real materials); check its parameters".to_string()
+        };
+        return Err(SimError::Inaccurate {
+            model: model.name.clone(),
+            sample_rate_hz: fs,
+            max_magnitude_error: acc.max_magnitude_error,
+            worst_freq_hz: acc.worst_freq_hz,
+            worst_site: acc.worst_site,
+            hint,
+        });
+    }
+    Ok(plan)
+}
+
+/// Refuses Dopri5 on models it would need (nearly) forever for.
+fn check_dopri5(model: &Model, ss: &StateSpace, fs: f64) -> Result<(), SimError> {
+    let n = ss.a.nrows();
+    let fastest = ss
+        .a
+        .clone()
+        .try_schur(f64::EPSILON, 1000 + 200 * n)
+        .map(|s| {
+            s.complex_eigenvalues()
+                .iter()
+                .map(|l| l.norm())
+                .fold(0.0, f64::max)
+        })
+        .unwrap_or(f64::INFINITY);
+    let stiffness = fastest / fs;
+    if !(stiffness <= DOPRI5_MAX_STIFFNESS) {
+        return Err(SimError::TooStiffForDopri5 {
+            model: model.name.clone(),
+            sample_rate_hz: fs,
+            fastest,
+            steps: stiffness / 3.3,
+        });
     }
     Ok(())
 }
@@ -231,39 +388,28 @@ impl Simulator {
     ) -> Result<Simulator, SimError> {
         check_rate(sample_rate_hz)?;
         let ss = state_space(model, sites)?;
-        Ok(Simulator::from_state_space(
-            &model.name,
-            &ss,
-            sample_rate_hz,
-            integrator,
-            options,
-        ))
-    }
-
-    fn from_state_space(
-        name: &str,
-        ss: &StateSpace,
-        fs: f64,
-        integrator: Integrator,
-        options: Options,
-    ) -> Simulator {
-        let plan = Plan::new(ss, fs, options.band_correction);
+        let fs = sample_rate_hz;
+        let name = &model.name;
+        if integrator == Integrator::Dopri5 {
+            check_dopri5(model, &ss, fs)?;
+        }
+        let plan = plan_checked(model, &ss, fs, options)?;
         let kernel = match integrator {
             Integrator::Exact => match ModalForm::new(&plan) {
                 Some(m) => Kernel::Modal(ModalBank::new(&[m])),
                 None => Kernel::Dense(DenseKernel::new(&plan)),
             },
             Integrator::ExactDense => Kernel::Dense(DenseKernel::new(&plan)),
-            Integrator::Dopri5 => Kernel::Dopri(Box::new(DopriKernel::new(&plan))),
+            Integrator::Dopri5 => Kernel::Dopri(Box::new(DopriKernel::new(&plan, name))),
         };
-        Simulator {
+        Ok(Simulator {
             kernel,
             integrator,
             sites: ss.outputs.clone(),
             sample_rate_hz: fs,
             accuracy: plan.accuracy,
             warnings: warnings_for(name, fs, &plan.accuracy),
-        }
+        })
     }
 
     /// The output sites, in output order.
@@ -314,6 +460,15 @@ impl Simulator {
             Kernel::Modal(k) => k.process(input, output),
             Kernel::Dense(k) => k.process(input, output),
             Kernel::Dopri(k) => k.process(input, output),
+        }
+    }
+
+    /// Whether every sample so far was computed: `Err` once Dopri5 failed on an interval (its
+    /// outputs are NaN from there on). The exact kernels cannot fail after planning.
+    pub fn status(&self) -> Result<(), SimError> {
+        match &self.kernel {
+            Kernel::Dopri(k) => k.status(),
+            _ => Ok(()),
         }
     }
 
@@ -369,7 +524,7 @@ impl MultiSimulator {
         let mut warnings = Vec::new();
         for (i, (model, sites)) in models.iter().enumerate() {
             let ss = state_space(model, sites)?;
-            let plan = Plan::new(&ss, sample_rate_hz, options.band_correction);
+            let plan = plan_checked(model, &ss, sample_rate_hz, options)?;
             let form =
                 ModalForm::new(&plan).ok_or_else(|| SimError::NoModalForm(model.name.clone()))?;
             forms.push(form);
@@ -429,5 +584,7 @@ impl MultiSimulator {
     }
 }
 
+#[cfg(test)]
+mod robustness_tests;
 #[cfg(test)]
 mod tests;

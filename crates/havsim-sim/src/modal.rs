@@ -28,14 +28,15 @@ pub(crate) struct ModalForm {
     pub e: Vec<[f64; FEEDTHROUGH_TAPS]>,
 }
 
-fn null_vector(a: &DMatrix<f64>, lam: Complex<f64>) -> DVector<Complex<f64>> {
+fn null_vector(a: &DMatrix<f64>, lam: Complex<f64>) -> Option<DVector<Complex<f64>>> {
     let n = a.nrows();
     let m = DMatrix::from_fn(n, n, |i, j| {
         let d = if i == j { lam } else { Complex::new(0.0, 0.0) };
         Complex::new(a[(i, j)], 0.0) - d
     });
-    let svd = m.svd(false, true);
-    let vt = svd.v_t.expect("v_t requested");
+    // bounded: nalgebra's plain svd() never returns on some badly scaled matrices
+    let svd = m.try_svd(false, true, f64::EPSILON, 1000 + 200 * n)?;
+    let vt = svd.v_t?;
     let (imin, _) =
         svd.singular_values
             .iter()
@@ -54,7 +55,8 @@ fn null_vector(a: &DMatrix<f64>, lam: Complex<f64>) -> DVector<Complex<f64>> {
     let ph = v[jmax].conj() / v[jmax].norm();
     v *= ph;
     let nv = v.norm();
-    v / Complex::new(nv, 0.0)
+    let v = v / Complex::new(nv, 0.0);
+    v.iter().all(|c| c.re.is_finite() && c.im.is_finite()).then_some(v)
 }
 
 impl ModalForm {
@@ -68,7 +70,13 @@ impl ModalForm {
         let ab = DMatrix::from_fn(n, n, |i, j| plan.a[(i, j)] * d[j] / d[i]);
         let a = &ab;
         let t = 1.0 / plan.sample_rate_hz;
-        let eig = a.clone().complex_eigenvalues();
+        if a.iter().any(|v| !v.is_finite()) {
+            return None;
+        }
+        let eig = a
+            .clone()
+            .try_schur(f64::EPSILON, 1000 + 200 * n)?
+            .complex_eigenvalues();
         let scale = eig.iter().map(|l| l.norm()).fold(0.0, f64::max);
         let tol = 1e-9 * scale;
         let mut complex: Vec<Complex<f64>> = eig.iter().copied().filter(|l| l.im > tol).collect();
@@ -86,7 +94,7 @@ impl ModalForm {
         let mut blocks = Vec::new();
         let mut col = 0;
         for &l in &complex {
-            let v = null_vector(a, l);
+            let v = null_vector(a, l)?;
             for i in 0..n {
                 w[(i, col)] = v[i].re;
                 w[(i, col + 1)] = v[i].im;
@@ -98,7 +106,7 @@ impl ModalForm {
         }
         for pair in real.chunks(2) {
             for (k, &l) in pair.iter().enumerate() {
-                let v = null_vector(a, Complex::new(l, 0.0));
+                let v = null_vector(a, Complex::new(l, 0.0))?;
                 for i in 0..n {
                     w[(i, col + k)] = v[i].re;
                 }
@@ -128,7 +136,8 @@ impl ModalForm {
             }
         }
         let recon = &w * &lam * &wi;
-        if (&recon - &plan.phi).norm() > 1e-9 * plan.phi.norm() {
+        // written so that a NaN fails too
+        if !((&recon - &plan.phi).norm() <= 1e-9 * plan.phi.norm()) {
             return None;
         }
         let g0 = &wi * &plan.gamma0;
@@ -136,7 +145,7 @@ impl ModalForm {
         let cw = &plan.c * &w;
         let get = |v: &DVector<f64>, i: usize| if i < used { v[i] } else { 0.0 };
         let g1v = |i: usize| get(&g1, i);
-        let inputs = (0..blocks.len())
+        let inputs: Vec<[f64; 2]> = (0..blocks.len())
             .map(|b| {
                 let [a11, a12, a21, a22] = blocks[b];
                 let (g1r, g1i) = (g1v(2 * b), g1v(2 * b + 1));
@@ -160,7 +169,7 @@ impl ModalForm {
                     .collect()
             })
             .collect();
-        let e = (0..plan.e.nrows())
+        let e: Vec<[f64; FEEDTHROUGH_TAPS]> = (0..plan.e.nrows())
             .map(|r| {
                 let mut e: [f64; FEEDTHROUGH_TAPS] = std::array::from_fn(|m| plan.e[(r, m)]);
                 e[0] += rows[r]
@@ -171,6 +180,13 @@ impl ModalForm {
                 e
             })
             .collect();
+        let all_finite = blocks.iter().flatten().all(|v| v.is_finite())
+            && inputs.iter().flatten().all(|v: &f64| v.is_finite())
+            && rows.iter().flatten().flatten().all(|v| v.is_finite())
+            && e.iter().flatten().all(|v: &f64| v.is_finite());
+        if !all_finite {
+            return None;
+        }
         Some(ModalForm {
             blocks,
             inputs,
@@ -364,7 +380,9 @@ impl ModalBank {
     fn fixed<const G: usize>(&mut self, input: &[f64], output: &mut [f64]) {
         let len = input.len();
         let groups: [Group; G] = std::array::from_fn(|g| self.groups[g]);
-        let group_rows = self.group_rows.as_ref().expect("single-group models");
+        let Some(group_rows) = self.group_rows.as_ref() else {
+            return self.dynamic(input, output);
+        };
         let mut zr: [[f64; LANES]; G] = std::array::from_fn(|g| self.zr[g]);
         let mut zi: [[f64; LANES]; G] = std::array::from_fn(|g| self.zi[g]);
         let (mut u1, mut u2) = (self.u1, self.u2);

@@ -21,7 +21,7 @@
 
 use nalgebra::{Complex, DMatrix, DVector};
 
-use crate::expm::expm;
+use crate::expm::try_expm;
 use havsim_model::{Site, StateSpace};
 
 /// One-third-octave band centres over which accuracy is measured (Hz), the W_h band
@@ -67,8 +67,24 @@ pub(crate) struct Plan {
     pub accuracy: Accuracy,
 }
 
-/// Φ, Q0, Q1 for step T (see the module doc).
-pub(crate) fn foh_matrices(a: &DMatrix<f64>, t: f64) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+/// Why planning failed, in words (the caller names the model).
+pub(crate) type Reason = String;
+
+/// Most iterations the SVD may take (nalgebra's default is unbounded, and it never returns on
+/// some badly scaled matrices): per column, far more than the ~2 a converging SVD needs.
+fn svd_iterations(cols: usize) -> usize {
+    1000 + 200 * cols
+}
+
+fn finite(m: &DMatrix<f64>) -> bool {
+    m.iter().all(|v| v.is_finite())
+}
+
+/// Φ, Q0, Q1 for step T (see the module doc); `None` if the exponential cannot be computed.
+pub(crate) fn foh_matrices(
+    a: &DMatrix<f64>,
+    t: f64,
+) -> Option<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>)> {
     let n = a.nrows();
     let mut m = DMatrix::zeros(3 * n, 3 * n);
     m.view_mut((0, 0), (n, n)).copy_from(&(a * t));
@@ -76,49 +92,59 @@ pub(crate) fn foh_matrices(a: &DMatrix<f64>, t: f64) -> (DMatrix<f64>, DMatrix<f
         m[(i, n + i)] = t;
         m[(n + i, 2 * n + i)] = 1.0;
     }
-    let e = expm(&m);
+    let e = try_expm(&m)?;
     let phi = e.view((0, 0), (n, n)).into_owned();
     let q1 = e.view((0, 2 * n), (n, n)).into_owned();
     let q0 = e.view((0, n), (n, n)) - &q1;
-    (phi, q0, q1)
+    Some((phi, q0, q1))
 }
 
 fn cx(v: f64) -> Complex<f64> {
     Complex::new(v, 0.0)
 }
 
-/// `C·(zI − Φ)⁻¹·M` for complex z, M real n×k.
+/// `C·(zI − Φ)⁻¹·M` for complex z, M real n×k; `None` if zI − Φ is singular.
 fn resolvent_times(
     phi: &DMatrix<f64>,
     c: &DMatrix<f64>,
     m: &DMatrix<Complex<f64>>,
     z: Complex<f64>,
-) -> DMatrix<Complex<f64>> {
+) -> Option<DMatrix<Complex<f64>>> {
     let n = phi.nrows();
     let zi = DMatrix::from_fn(n, n, |i, j| {
         let d = if i == j { z } else { cx(0.0) };
         d - cx(phi[(i, j)])
     });
-    let x = zi
-        .lu()
-        .solve(m)
-        .expect("zI − Φ is singular on the unit circle");
-    c.map(cx) * x
+    let x = zi.lu().solve(m)?;
+    Some(c.map(cx) * x)
 }
 
 impl Plan {
     /// Plans the simulation of `ss` at `sample_rate_hz`; `correct` enables the band correction.
-    pub fn new(ss: &StateSpace, sample_rate_hz: f64, correct: bool) -> Plan {
+    /// Fails, with the reason, if a matrix is not finite or a decomposition does not converge;
+    /// the accuracy is measured against `ss` (the caller may re-measure against the model).
+    pub fn new(ss: &StateSpace, sample_rate_hz: f64, correct: bool) -> Result<Plan, Reason> {
+        if !(finite(&ss.a) && ss.b.iter().all(|v| v.is_finite()) && finite(&ss.c)) {
+            return Err("its state-space matrices are not finite (parameters too large or too small)".into());
+        }
         let t = 1.0 / sample_rate_hz;
-        let (phi, q0, q1) = foh_matrices(&ss.a, t);
+        let (phi, q0, q1) = foh_matrices(&ss.a, t).ok_or_else(|| {
+            format!("the matrix exponential e^(A·T) at {sample_rate_hz} Hz cannot be computed (too stiff or not finite)")
+        })?;
         let s = ss.c.nrows();
         let (b, e) = if correct {
-            fit_correction(ss, sample_rate_hz, &phi, &q0, &q1)
+            fit_correction(ss, sample_rate_hz, &phi, &q0, &q1)?
         } else {
             (ss.b.clone(), DMatrix::zeros(s, FEEDTHROUGH_TAPS))
         };
         let gamma0 = &q0 * &b;
         let gamma1 = &q1 * &b;
+        if !(finite(&phi)
+            && finite(&e)
+            && gamma0.iter().chain(gamma1.iter()).all(|v| v.is_finite()))
+        {
+            return Err("its discretised matrices (Φ, Γ0, Γ1, feed-through) are not finite".into());
+        }
         let mut plan = Plan {
             sample_rate_hz,
             a: ss.a.clone(),
@@ -136,12 +162,13 @@ impl Plan {
                 worst_site: ss.outputs.first().copied().unwrap_or(Site::Fingers),
             },
         };
-        plan.accuracy = plan.measure(ss, &THIRD_OCTAVE_CENTRES_HZ);
-        plan
+        plan.accuracy = plan.measure_by(&THIRD_OCTAVE_CENTRES_HZ, |f| ss.freqresp(f));
+        Ok(plan)
     }
 
-    /// Discrete frequency response of every output at `freq_hz`.
-    pub fn response(&self, freq_hz: f64) -> Vec<Complex<f64>> {
+    /// Discrete frequency response of every output at `freq_hz`; `None` if it does not exist
+    /// (a pole on the unit circle).
+    pub fn response(&self, freq_hz: f64) -> Option<Vec<Complex<f64>>> {
         let z = Complex::from_polar(
             1.0,
             2.0 * std::f64::consts::PI * freq_hz / self.sample_rate_hz,
@@ -149,8 +176,8 @@ impl Plan {
         let g = DMatrix::from_fn(self.phi.nrows(), 1, |i, _| {
             cx(self.gamma0[i]) + z * self.gamma1[i]
         });
-        let r = resolvent_times(&self.phi, &self.c, &g, z);
-        (0..self.c.nrows())
+        let r = resolvent_times(&self.phi, &self.c, &g, z)?;
+        let h = (0..self.c.nrows())
             .map(|s| {
                 let mut h = r[(s, 0)];
                 for m in 0..FEEDTHROUGH_TAPS {
@@ -158,25 +185,48 @@ impl Plan {
                 }
                 h
             })
-            .collect()
+            .collect();
+        Some(h)
     }
 
-    /// Worst error of [`Plan::response`] against the continuous truth over `freqs`.
-    pub fn measure(&self, ss: &StateSpace, freqs: &[f64]) -> Accuracy {
+    /// Worst error of [`Plan::response`] against the continuous truth (one value per output,
+    /// `None` if unknown) over `freqs`. Anything not finite (no response, a NaN) counts as an
+    /// infinite error, so that it can never pass for an accurate plan.
+    pub fn measure_by(
+        &self,
+        freqs: &[f64],
+        truth: impl Fn(f64) -> Option<Vec<Complex<f64>>>,
+    ) -> Accuracy {
         let mut acc = self.accuracy;
         acc.max_magnitude_error = 0.0;
         acc.max_phase_error_rad = 0.0;
+        let outputs = self.c.nrows();
         for &f in freqs {
-            let truth = ss.freqresp(f).expect("continuous response");
-            for (s, h) in self.response(f).into_iter().enumerate() {
-                let r = h / truth[s];
-                let mag = (r.norm() - 1.0).abs();
+            let (Some(truth), Some(h)) = (truth(f), self.response(f)) else {
+                acc.max_magnitude_error = f64::INFINITY;
+                acc.max_phase_error_rad = f64::INFINITY;
+                acc.worst_freq_hz = f;
+                return acc;
+            };
+            if truth.len() != outputs || h.len() != outputs {
+                acc.max_magnitude_error = f64::INFINITY;
+                acc.max_phase_error_rad = f64::INFINITY;
+                acc.worst_freq_hz = f;
+                return acc;
+            };
+            for s in 0..outputs {
+                let r = h[s] / truth[s];
+                let mut mag = (r.norm() - 1.0).abs();
+                let mut ph = r.arg().abs();
+                if !mag.is_finite() || !ph.is_finite() {
+                    (mag, ph) = (f64::INFINITY, f64::INFINITY);
+                }
                 if mag > acc.max_magnitude_error {
                     acc.max_magnitude_error = mag;
                     acc.worst_freq_hz = f;
                     acc.worst_site = self.outputs[s];
                 }
-                acc.max_phase_error_rad = acc.max_phase_error_rad.max(r.arg().abs());
+                acc.max_phase_error_rad = acc.max_phase_error_rad.max(ph);
             }
         }
         acc
@@ -185,7 +235,7 @@ impl Plan {
 
 /// A⁻¹·b with row and column equilibration and one step of iterative refinement: A mixes
 /// positions and velocities (entries from 1 to 10⁸), which plain LU turns into ~1e-9 errors.
-fn solve_equilibrated(a: &DMatrix<f64>, b: &DVector<f64>) -> DVector<f64> {
+fn solve_equilibrated(a: &DMatrix<f64>, b: &DVector<f64>) -> Option<DVector<f64>> {
     let n = a.nrows();
     let r: Vec<f64> = (0..n)
         .map(|i| {
@@ -209,10 +259,10 @@ fn solve_equilibrated(a: &DMatrix<f64>, b: &DVector<f64>) -> DVector<f64> {
     let s = DMatrix::from_fn(n, n, |i, j| ar[(i, j)] * c[j]);
     let lu = s.clone().lu();
     let rb = DVector::from_fn(n, |i, _| b[i] * r[i]);
-    let mut y = lu.solve(&rb).expect("A is singular");
+    let mut y = lu.solve(&rb)?;
     let res = &rb - &s * &y;
-    y += lu.solve(&res).expect("A is singular");
-    DVector::from_fn(n, |j, _| y[j] * c[j])
+    y += lu.solve(&res)?;
+    Some(DVector::from_fn(n, |j, _| y[j] * c[j]))
 }
 
 /// Weighted least-squares fit of B′ and E (module doc). Returns (B′, E).
@@ -222,7 +272,7 @@ fn fit_correction(
     phi: &DMatrix<f64>,
     q0: &DMatrix<f64>,
     q1: &DMatrix<f64>,
-) -> (DVector<f64>, DMatrix<f64>) {
+) -> Result<(DVector<f64>, DMatrix<f64>), Reason> {
     let n = phi.nrows();
     let s = ss.c.nrows();
     let nt = FEEDTHROUGH_TAPS;
@@ -248,7 +298,8 @@ fn fit_correction(
     let q1c = q1.map(cx);
     let dc = {
         // Static gain −C·A⁻¹·B.
-        let x = solve_equilibrated(&ss.a, &ss.b);
+        let x = solve_equilibrated(&ss.a, &ss.b)
+            .ok_or("its state matrix A is singular (no static equilibrium)")?;
         -(&ss.c * x)
     };
     let mut r = 0;
@@ -256,11 +307,13 @@ fn fit_correction(
         let truth: Vec<Complex<f64>> = if f == 0.0 {
             dc.iter().map(|&v| cx(v)).collect()
         } else {
-            ss.freqresp(f).expect("continuous response")
+            ss.freqresp(f)
+                .ok_or_else(|| format!("its frequency response at {f:.1} Hz does not exist"))?
         };
         let z = Complex::from_polar(1.0, 2.0 * std::f64::consts::PI * f / fs);
         let m = &q0c + &q1c * z;
-        let res = resolvent_times(phi, &ss.c, &m, z);
+        let res = resolvent_times(phi, &ss.c, &m, z)
+            .ok_or_else(|| format!("its discrete system has a pole on the unit circle at {f:.1} Hz"))?;
         let peak = truth.iter().map(|t| t.norm()).fold(0.0, f64::max);
         for si in 0..s {
             let sc = w / truth[si].norm().max(1e-6 * peak).max(1e-300);
@@ -290,11 +343,16 @@ fn fit_correction(
     for (j, sj) in scale.iter().enumerate() {
         lhs.column_mut(j).iter_mut().for_each(|v| *v /= sj);
     }
-    let svd = lhs.svd(true, true);
+    if !finite(&lhs) || rhs.iter().any(|v| !v.is_finite()) {
+        return Err("the band-correction fit has non-finite terms (the model is too stiff or badly scaled)".into());
+    }
+    let svd = lhs
+        .try_svd(true, true, f64::EPSILON, svd_iterations(nu))
+        .ok_or("the band-correction fit (an SVD) does not converge (the model is too stiff or badly scaled)")?;
     let smax = svd.singular_values.max();
     let sol = svd
         .solve(&rhs, 1e-13 * smax)
-        .expect("SVD solve of the band-correction fit");
+        .map_err(|e| format!("the band-correction fit cannot be solved: {e}"))?;
     let b = DVector::from_fn(n, |i, _| sol[i] / scale[i]);
     let mut e = DMatrix::from_fn(s, nt, |si, m| sol[n + si * nt + m] / scale[n + si * nt + m]);
     // Pin the static gain exactly: H_d(1) = C·(I − Φ)⁻¹·(Q0 + Q1)·B′ + Σ_m E_m = −C·A⁻¹·B.
@@ -302,18 +360,19 @@ fn fit_correction(
     let x = (&id - phi)
         .lu()
         .solve(&((q0 + q1) * &b))
-        .expect("I − Φ is singular");
+        .ok_or("I − Φ is singular (a state that never decays)")?;
     let h1 = &ss.c * x;
     for si in 0..s {
         let sum: f64 = e.row(si).iter().sum();
         e[(si, 0)] += dc[si] - h1[si] - sum;
     }
-    (b, e)
+    Ok((b, e))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::expm::expm;
     use havsim_model::Model;
 
     #[test]
@@ -332,7 +391,7 @@ mod tests {
         let e = expm(&aug);
         let g1 = e.view((0, n + 1), (n, 1)).into_owned();
         let g0 = e.view((0, n), (n, 1)) - &g1;
-        let (phi, q0, q1) = foh_matrices(&ss.a, t);
+        let (phi, q0, q1) = foh_matrices(&ss.a, t).unwrap();
         let rel = |a: &DMatrix<f64>, b: &DMatrix<f64>| (a - b).norm() / b.norm();
         assert!(rel(&phi, &e.view((0, 0), (n, n)).into_owned()) < 1e-12);
         assert!((&q0 * &ss.b - g0.column(0)).norm() < 1e-11 * g0.norm());

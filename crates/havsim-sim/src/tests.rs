@@ -149,6 +149,8 @@ fn plain_foh_droops_like_sinc_squared() {
     let m = model("bare");
     let opt = Options {
         band_correction: false,
+        // plain FOH is 5.2 % off at 10 kHz: above the refusal limit, studied here
+        max_magnitude_error: f64::INFINITY,
     };
     let sim = Simulator::with_options(&m, &m.sites(), 10_000.0, Integrator::Exact, opt).unwrap();
     let a = sim.accuracy();
@@ -177,6 +179,8 @@ fn dopri5_matches_exact() {
             .collect();
         let opt = Options {
             band_correction: corr,
+            // plain FOH (corr = false) is 5.2 % off at 10 kHz, above the refusal limit
+            max_magnitude_error: f64::INFINITY,
         };
         let mut ex = Simulator::with_options(&m, &sites, fs, Integrator::Exact, opt).unwrap();
         let mut dp = Simulator::with_options(&m, &sites, fs, Integrator::Dopri5, opt).unwrap();
@@ -204,8 +208,14 @@ fn modal_equals_dense() {
         let sites = m.sites();
         for fs in [2_500.0, 20_000.0] {
             let u = noise(4000, 7);
-            let mut a = Simulator::new(&m, &sites, fs, Integrator::Exact).unwrap();
-            let mut b = Simulator::new(&m, &sites, fs, Integrator::ExactDense).unwrap();
+            // 2.5 kHz is refused for results (> 5 % off); the kernels must still agree there
+            let opt = Options {
+                max_magnitude_error: f64::INFINITY,
+                ..Options::default()
+            };
+            let mut a = Simulator::with_options(&m, &sites, fs, Integrator::Exact, opt).unwrap();
+            let mut b =
+                Simulator::with_options(&m, &sites, fs, Integrator::ExactDense, opt).unwrap();
             assert!(matches!(a.kernel, Kernel::Modal(_)), "{g}: no modal form");
             let ya = run(&mut a, &u);
             let yb = run(&mut b, &u);
@@ -350,6 +360,8 @@ fn step_settles_to_static_gain() {
         let fs = 10_000.0;
         let opt = Options {
             band_correction: corr,
+            // plain FOH (corr = false) is 5.2 % off at 10 kHz, above the refusal limit
+            max_magnitude_error: f64::INFINITY,
         };
         let mut sim = Simulator::with_options(&m, &sites, fs, Integrator::Exact, opt).unwrap();
         let n = 30_000;
@@ -388,7 +400,13 @@ fn sample_rate_limits() {
     let w = &sim.warnings()[0];
     assert!(w.contains("below 10 kHz") && w.contains('%'), "{w}");
     assert!(sim.accuracy().max_magnitude_error > ACCURACY_TARGET);
-    assert!(Simulator::new(&m, &sites, 2_500.0, Integrator::Exact).is_ok());
+    // 2.5 kHz is accepted as a rate, but the built-in models are ~47 % off there: refused
+    let err = Simulator::new(&m, &sites, 2_500.0, Integrator::Exact).unwrap_err();
+    assert!(
+        matches!(err, SimError::Inaccurate { max_magnitude_error, .. } if max_magnitude_error > 0.3),
+        "{err}"
+    );
+    assert!(err.to_string().contains("10 kHz"), "{err}");
     assert!(
         Simulator::new(&m, &sites, 10_000.0, Integrator::Exact)
             .unwrap()

@@ -293,7 +293,8 @@ fn assemble(
             .map(|s| {
                 let mut v: Vec<(&str, f64)> = rows
                     .iter()
-                    .filter(|r| r.site == s.as_str())
+                    // a non-finite a_w is never ranked (replay refuses it; belt and braces)
+                    .filter(|r| r.site == s.as_str() && r.a_w_rms.is_finite())
                     .map(|r| (r.glove.as_str(), r.a_w_rms))
                     .collect();
                 v.sort_by(|a, b| a.1.total_cmp(&b.1));

@@ -88,14 +88,16 @@ pub fn glove_test(models: &[Model]) -> Result<Vec<GloveTestResult>, JobError> {
 }
 
 /// TR_M and TR_H by simulating `duration_s` of each random spectrum at `sample_rate_hz`
-/// (after `settle_s`), through the time-domain engine and W_h meters.
+/// (after `settle_s`), through the time-domain engine and W_h meters. Also returns the
+/// simulation's warnings (its measured accuracy, a short signal, ...), each once.
 pub fn glove_test_simulated(
     models: &[Model],
     duration_s: f64,
     sample_rate_hz: f64,
     seed: u64,
     integrator: Integrator,
-) -> Result<Vec<GloveTestResult>, JobError> {
+) -> Result<(Vec<GloveTestResult>, Vec<String>), JobError> {
+    let mut warnings: Vec<String> = Vec::new();
     let gloved: Vec<Model> = gloved(models)?.into_iter().cloned().collect();
     let settle_s = 1.0;
     let mut tr = Vec::new();
@@ -115,6 +117,11 @@ pub fn glove_test_simulated(
             ..ReplayOptions::default()
         };
         let r = replay(&mut src, &gloved, &opts)?;
+        for w in r.signal.warnings {
+            if !warnings.contains(&w) {
+                warnings.push(w);
+            }
+        }
         tr.push((spectrum, r.results));
     }
     let method = format!("simulation, {duration_s} s of each spectrum at {sample_rate_hz} Hz");
@@ -131,6 +138,12 @@ pub fn glove_test_simulated(
                     .map_or(f64::NAN, |r| r.transmissibility)
             };
             let (tr_m, tr_h) = (find(TestSpectrum::M), find(TestSpectrum::H));
+            if !(tr_m.is_finite() && tr_h.is_finite()) {
+                return Err(JobError::Invalid(format!(
+                    "{}: the simulated glove test gives TR_M = {tr_m}, TR_H = {tr_h} at the {label}, not finite numbers; check the glove's parameters",
+                    m.name
+                )));
+            }
             out.push(GloveTestResult {
                 glove: m.name.clone(),
                 site: label.into(),
@@ -141,7 +154,7 @@ pub fn glove_test_simulated(
             });
         }
     }
-    Ok(out)
+    Ok((out, warnings))
 }
 
 #[cfg(test)]
@@ -183,13 +196,28 @@ mod tests {
     fn simulation_converges_to_the_exact_values() {
         let m = models();
         let exact = glove_test(&m).unwrap();
-        let sim = glove_test_simulated(&m, 30.0, 10_000.0, 7, Integrator::Exact).unwrap();
+        let (sim, warnings) =
+            glove_test_simulated(&m, 30.0, 10_000.0, 7, Integrator::Exact).unwrap();
+        assert!(warnings.is_empty(), "{warnings:?}");
         for (e, s) in exact.iter().zip(&sim) {
             assert_eq!((&e.glove, &e.site), (&s.glove, &s.site));
             // 30 s of random noise: the estimate's spread is well under 1 %
             assert!((s.tr_m / e.tr_m - 1.0).abs() < 0.01, "{e:?} {s:?}");
             assert!((s.tr_h / e.tr_h - 1.0).abs() < 0.01, "{e:?} {s:?}");
         }
+    }
+
+    #[test]
+    fn regression_glove_test_hides_the_simulator_warnings() {
+        // below 10 kHz the simulator states its measured accuracy; glove-test dropped it
+        let m = load_models(None, &["air-bladder".into()]).unwrap();
+        let (_, warnings) = glove_test_simulated(&m, 2.0, 8_000.0, 1, Integrator::Exact).unwrap();
+        assert!(
+            warnings
+                .iter()
+                .any(|w| w.contains("air-bladder") && w.contains("below 10 kHz") && w.contains('%')),
+            "{warnings:?}"
+        );
     }
 
     #[test]

@@ -20,6 +20,15 @@ use crate::JobError;
 /// start-up step is below 1e-6 of it.
 pub const PREROLL_S: f64 = 1.0;
 
+/// Most pre-roll frames, whatever the sample rate (1 s at 1 MHz): a tiny file declaring 1 GHz
+/// would otherwise pre-roll 10⁹ frames.
+pub const MAX_PREROLL_FRAMES: usize = 1 << 20;
+
+/// Most work one replay may take, in state updates (frames × total model states, the pre-roll
+/// included): 10¹² is ~25 min of one core; an 8-hour recording at 25.6 kHz through three gloved
+/// models is 1.2·10¹¹.
+pub const MAX_WORK: f64 = 1e12;
+
 /// Frames per block: large enough to amortise per-block work, small enough to stay in cache.
 pub const BLOCK_FRAMES: usize = 8192;
 
@@ -200,6 +209,14 @@ enum Engine {
 }
 
 impl Engine {
+    /// `Err` once a simulator failed (Dopri5 on an interval).
+    fn status(&self) -> Result<(), havsim_sim::SimError> {
+        match self {
+            Engine::Fused(_) => Ok(()),
+            Engine::Each(sims) => sims.iter().try_for_each(|(s, _)| s.status()),
+        }
+    }
+
     fn process(&mut self, u: &[f64], y: &mut [f64]) {
         match self {
             Engine::Fused(m) => m.process(u, y),
@@ -408,11 +425,12 @@ pub fn replay(
                 }
                 Some(Engine::Fused(m))
             }
-            // A user's model whose state matrix has no modal form: the same exact step, dense.
+            // A user's model whose state matrix has no usable modal form: the same exact step,
+            // dense; its accuracy was measured and passed like every plan's.
             Err(havsim_sim::SimError::NoModalForm(name)) => {
                 push_warning(
                     format!(
-                        "the {name} model has no modal form; using the dense exact step (same results, slower)"
+                        "the {name} model has no usable modal form (defective or ill-conditioned eigenvectors); using the dense exact step (slower; its accuracy is checked as for every model)"
                     ),
                     &mut warnings,
                 );
@@ -454,10 +472,21 @@ pub fn replay(
     });
     let start: Vec<f64> = frames[..ch].to_vec();
     let preroll = if first_n > 0 && offset {
-        (PREROLL_S * fs).round() as usize
+        (PREROLL_S * fs).round().min(MAX_PREROLL_FRAMES as f64) as usize
     } else {
         0
     };
+    // Refuse absurd jobs up front, with the estimate (frames known for WAV and synthetic).
+    if let Some(frames) = info.frames {
+        let states: usize = plans.iter().map(|(i, _)| 2 * models[*i].dof()).sum();
+        let work = (frames as f64 + preroll as f64) * (states.max(1) as f64);
+        if work > MAX_WORK {
+            return Err(JobError::Invalid(format!(
+                "{}: {frames} frames x {states} model states = {work:.2e} state updates, more than the {MAX_WORK:.0e} one replay may take; shorten the signal or run fewer gloves",
+                info.source
+            )));
+        }
+    }
     let meter_settle_s = opts.settle_s + preroll as f64 / fs;
     let mut consumer = Consumer {
         bank: MeterBank::new(1 + rows.len(), fs, meter_settle_s, opts.bands)?,
@@ -533,6 +562,9 @@ pub fn replay(
     let report = producer.source.finish();
     for w in &report.warnings {
         push_warning(w.to_string(), &mut warnings);
+    }
+    if let Some(engine) = &producer.engine {
+        engine.status()?;
     }
 
     let metrics = consumer.bank.finish();
@@ -641,6 +673,7 @@ pub fn replay(
             ));
         }
     }
+    check_finite(&results)?;
     Ok(ReplayResult {
         signal,
         daily_hours: opts.daily_hours,
@@ -648,6 +681,30 @@ pub fn replay(
         results,
         note: MODEL_ESTIMATE_NOTE.to_string(),
     })
+}
+
+/// A result that is not a finite number is an error for the run, never a number ("-" in a
+/// table would look like "not applicable"). Ratios of a silent handle are NaN by design.
+fn check_finite(results: &[SiteResult]) -> Result<(), JobError> {
+    for r in results {
+        let values = [
+            ("a_w", r.a_w_rms),
+            ("a_bl", r.a_bl_rms),
+            ("MTVV", r.mtvv),
+            ("A(8)", r.a8.unwrap_or(0.0)),
+        ];
+        if let Some((what, v)) = values.iter().find(|(_, v)| !v.is_finite()) {
+            let whose = if r.site == "handle" {
+                "the handle signal".to_string()
+            } else {
+                format!("the {} model at the {}", r.glove, r.site)
+            };
+            return Err(JobError::Invalid(format!(
+                "{whose} gives {what} = {v}, not a finite number: no result is reported; check the signal's scale and the model's parameters (docs/limits.md)"
+            )));
+        }
+    }
+    Ok(())
 }
 
 fn site_row(

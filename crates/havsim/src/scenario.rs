@@ -166,10 +166,13 @@ fn line_of(text: &str, offset: usize) -> usize {
 impl Scenario {
     /// Reads and validates a scenario file.
     pub fn from_path(path: &Path) -> Result<Scenario, JobError> {
-        let text = std::fs::read_to_string(path).map_err(|e| JobError::Scenario {
-            file: path.display().to_string(),
-            line: None,
-            message: format!("cannot read the scenario: {e}"),
+        // capped like model and glove files (`batch /dev/zero` grew to 24 GB)
+        let text = havsim_model::read_limited(path, havsim_model::MAX_FILE_BYTES).map_err(|m| {
+            JobError::Scenario {
+                file: path.display().to_string(),
+                line: None,
+                message: format!("cannot read the scenario: {m}"),
+            }
         })?;
         Scenario::parse(&text, path)
     }

@@ -81,6 +81,9 @@ pub fn simulate(
         }
         write(&out[..n * out_ch])?;
     }
+    for (sim, _) in &sims {
+        sim.status()?;
+    }
     let report = source.finish();
     for w in &report.warnings {
         let w = w.to_string();

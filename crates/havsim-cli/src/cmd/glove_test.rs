@@ -5,7 +5,7 @@ use std::process::ExitCode;
 use anyhow::Result;
 use havsim::glove_test::{GLOVE_TEST_NOTE, glove_test, glove_test_simulated};
 
-use super::{ModelArgs, parse_integrator};
+use super::{ModelArgs, parse_integrator, report_warnings};
 use crate::output::{self, Format, Table};
 
 /// Virtual ISO 10819-style glove test on the model: TR_M and TR_H at the glove's inner palm
@@ -42,13 +42,10 @@ pub fn run(a: Args) -> Result<ExitCode> {
         if !(d.is_finite() && d > 0.0) {
             anyhow::bail!("--simulate must be a duration > 0 s, not {d}");
         }
-        results.extend(glove_test_simulated(
-            &models,
-            d,
-            a.sample_rate_hz,
-            a.seed,
-            a.integrator,
-        )?);
+        let (simulated, warnings) =
+            glove_test_simulated(&models, d, a.sample_rate_hz, a.seed, a.integrator)?;
+        report_warnings(&[], &warnings);
+        results.extend(simulated);
     }
     if a.format == Format::Json {
         output::print(&output::json(
