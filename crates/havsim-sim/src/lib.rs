@@ -65,8 +65,8 @@ pub const MAX_SAMPLE_RATE_HZ: f64 = 1e6;
 pub const MAX_MAGNITUDE_ERROR: f64 = 0.05;
 
 /// Dopri5 is refused when the fastest mode times the sample interval, |λ|·T, exceeds this: it
-/// would need ~|λ|·T/3.3 steps per sample (and ode_solvers stops after 100 000).
-pub const DOPRI5_MAX_STIFFNESS: f64 = 3300.0;
+/// would need ~|λ|·T/3.3 steps per sample, here 100 (the built-in gloves need ~1 at 10 kHz).
+pub const DOPRI5_MAX_STIFFNESS: f64 = 330.0;
 
 /// How the state is advanced from one sample to the next.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
@@ -257,9 +257,9 @@ fn check_rate(fs: f64) -> Result<(), SimError> {
     Ok(())
 }
 
-/// Plans `ss` (the model's chosen sites) and checks the result: finite, and within
-/// `options.max_magnitude_error` of the model's own (second-order) frequency response, an
-/// independent route to the truth that stays accurate where the state-space form does not.
+/// Plans `ss` (the model's chosen sites) against the model's own second-order frequency
+/// response (which stays accurate on stiff gloves where the state-space one does not, see
+/// [`Plan::new`]) and checks the result: finite, and within `options.max_magnitude_error`.
 fn plan_checked(
     model: &Model,
     ss: &StateSpace,
@@ -270,21 +270,17 @@ fn plan_checked(
         model: model.name.clone(),
         reason,
     };
-    let mut plan = Plan::new(ss, fs, options.band_correction).map_err(numerical)?;
     let rows: Vec<usize> = ss
         .outputs
         .iter()
         .map(|&s| model.coordinate_of(s))
         .collect::<Option<_>>()
         .ok_or_else(|| numerical("an output site has no coordinate".into()))?;
-    let acc = plan.measure_by(&THIRD_OCTAVE_CENTRES_HZ, |f| {
+    let truth = |f: f64| {
         let q = model.frequency_response(f)?;
         Some(rows.iter().map(|&i| q[i]).collect())
-    });
-    // keep the worse of the two measurements (state space and second-order form)
-    if !(acc.max_magnitude_error <= plan.accuracy.max_magnitude_error) {
-        plan.accuracy = acc;
-    }
+    };
+    let plan = Plan::new(ss, fs, options.band_correction, &truth).map_err(numerical)?;
     let acc = plan.accuracy;
     if !(acc.max_magnitude_error <= options.max_magnitude_error) {
         let hint = if fs < FULL_ACCURACY_SAMPLE_RATE_HZ {

@@ -121,9 +121,18 @@ fn resolvent_times(
 
 impl Plan {
     /// Plans the simulation of `ss` at `sample_rate_hz`; `correct` enables the band correction.
-    /// Fails, with the reason, if a matrix is not finite or a decomposition does not converge;
-    /// the accuracy is measured against `ss` (the caller may re-measure against the model).
-    pub fn new(ss: &StateSpace, sample_rate_hz: f64, correct: bool) -> Result<Plan, Reason> {
+    /// `truth(f)` is the continuous response of every output at f Hz (f = 0: the static gain):
+    /// the band correction is fitted to it and the accuracy measured against it. Pass the
+    /// model's second-order response: `ss.freqresp` loses every digit on stiff gloves (B grows
+    /// like c², 10²¹ at c = 10⁸ N·s/m, and it is 480 % off there), while the FOH step itself
+    /// stays exact. Fails, with the reason, if a matrix is not finite or a decomposition does
+    /// not converge.
+    pub fn new(
+        ss: &StateSpace,
+        sample_rate_hz: f64,
+        correct: bool,
+        truth: &dyn Fn(f64) -> Option<Vec<Complex<f64>>>,
+    ) -> Result<Plan, Reason> {
         if !(finite(&ss.a) && ss.b.iter().all(|v| v.is_finite()) && finite(&ss.c)) {
             return Err("its state-space matrices are not finite (parameters too large or too small)".into());
         }
@@ -133,7 +142,7 @@ impl Plan {
         })?;
         let s = ss.c.nrows();
         let (b, e) = if correct {
-            fit_correction(ss, sample_rate_hz, &phi, &q0, &q1)?
+            fit_correction(ss, sample_rate_hz, &phi, &q0, &q1, truth)?
         } else {
             (ss.b.clone(), DMatrix::zeros(s, FEEDTHROUGH_TAPS))
         };
@@ -162,7 +171,7 @@ impl Plan {
                 worst_site: ss.outputs.first().copied().unwrap_or(Site::Fingers),
             },
         };
-        plan.accuracy = plan.measure_by(&THIRD_OCTAVE_CENTRES_HZ, |f| ss.freqresp(f));
+        plan.accuracy = plan.measure_by(&THIRD_OCTAVE_CENTRES_HZ, truth);
         Ok(plan)
     }
 
@@ -233,38 +242,6 @@ impl Plan {
     }
 }
 
-/// A⁻¹·b with row and column equilibration and one step of iterative refinement: A mixes
-/// positions and velocities (entries from 1 to 10⁸), which plain LU turns into ~1e-9 errors.
-fn solve_equilibrated(a: &DMatrix<f64>, b: &DVector<f64>) -> Option<DVector<f64>> {
-    let n = a.nrows();
-    let r: Vec<f64> = (0..n)
-        .map(|i| {
-            1.0 / a
-                .row(i)
-                .iter()
-                .fold(0.0f64, |m, v| m.max(v.abs()))
-                .max(1e-300)
-        })
-        .collect();
-    let ar = DMatrix::from_fn(n, n, |i, j| a[(i, j)] * r[i]);
-    let c: Vec<f64> = (0..n)
-        .map(|j| {
-            1.0 / ar
-                .column(j)
-                .iter()
-                .fold(0.0f64, |m, v| m.max(v.abs()))
-                .max(1e-300)
-        })
-        .collect();
-    let s = DMatrix::from_fn(n, n, |i, j| ar[(i, j)] * c[j]);
-    let lu = s.clone().lu();
-    let rb = DVector::from_fn(n, |i, _| b[i] * r[i]);
-    let mut y = lu.solve(&rb)?;
-    let res = &rb - &s * &y;
-    y += lu.solve(&res)?;
-    Some(DVector::from_fn(n, |j, _| y[j] * c[j]))
-}
-
 /// Weighted least-squares fit of B′ and E (module doc). Returns (B′, E).
 fn fit_correction(
     ss: &StateSpace,
@@ -272,6 +249,7 @@ fn fit_correction(
     phi: &DMatrix<f64>,
     q0: &DMatrix<f64>,
     q1: &DMatrix<f64>,
+    truth: &dyn Fn(f64) -> Option<Vec<Complex<f64>>>,
 ) -> Result<(DVector<f64>, DMatrix<f64>), Reason> {
     let n = phi.nrows();
     let s = ss.c.nrows();
@@ -296,18 +274,19 @@ fn fit_correction(
     let mut rhs = DVector::<f64>::zeros(rows);
     let q0c = q0.map(cx);
     let q1c = q1.map(cx);
-    let dc = {
-        // Static gain −C·A⁻¹·B.
-        let x = solve_equilibrated(&ss.a, &ss.b)
-            .ok_or("its state matrix A is singular (no static equilibrium)")?;
-        -(&ss.c * x)
-    };
+    let dc: Vec<f64> = truth(0.0)
+        .filter(|t| t.len() == s)
+        .ok_or("it has no static equilibrium (singular stiffness)")?
+        .iter()
+        .map(|t| t.re)
+        .collect();
     let mut r = 0;
     for &(f, w) in &grid {
         let truth: Vec<Complex<f64>> = if f == 0.0 {
             dc.iter().map(|&v| cx(v)).collect()
         } else {
-            ss.freqresp(f)
+            truth(f)
+                .filter(|t| t.len() == s)
                 .ok_or_else(|| format!("its frequency response at {f:.1} Hz does not exist"))?
         };
         let z = Complex::from_polar(1.0, 2.0 * std::f64::consts::PI * f / fs);

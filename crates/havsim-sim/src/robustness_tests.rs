@@ -45,11 +45,13 @@ fn glove(changes: &[(&str, &str)]) -> Result<Model, havsim_model::ModelError> {
     Model::build(&ModelFile::builtin(), Some(&g))
 }
 
-/// Plans and, if that succeeds, runs 0.2 s of noise: every output must be finite.
+/// Plans and, if that succeeds, runs 0.2 s of noise (Dopri5: 0.02 s): every output must be
+/// finite.
 fn plan_and_run(m: &Model, fs: f64, integrator: Integrator) -> Result<(), SimError> {
     let sites = m.sites();
     let mut sim = Simulator::new(m, &sites, fs, integrator)?;
-    let n = (0.2 * fs) as usize;
+    let secs = if integrator == Integrator::Dopri5 { 0.02 } else { 0.2 };
+    let n = (secs * fs) as usize;
     let u: Vec<f64> = (0..n).map(|k| ((k * 7919) % 1000) as f64 / 500.0 - 1.0).collect();
     let mut y = vec![0.0; sites.len() * n];
     sim.process(&u, &mut y);
@@ -62,26 +64,58 @@ fn plan_and_run(m: &Model, fs: f64, integrator: Integrator) -> Result<(), SimErr
     Ok(())
 }
 
+/// Amplitude of the `f` Hz component of `y` over its last `n` samples (whole cycles).
+fn amplitude(y: &[f64], fs: f64, f: f64, n: usize) -> f64 {
+    let start = y.len() - n;
+    let (mut a, mut b) = (0.0, 0.0);
+    for (k, v) in y[start..].iter().enumerate() {
+        let w = 2.0 * std::f64::consts::PI * f * (start + k) as f64 / fs;
+        a += v * w.sin();
+        b += v * w.cos();
+    }
+    2.0 * (a * a + b * b).sqrt() / n as f64
+}
+
 #[test]
 fn regression_stiff_glove_damping_gives_wrong_numbers() {
-    // c4 = c5 = 1e10 N·s/m gave fingers 548 m/s² for 4 at the handle, exit 0 (D7); 1e8 was
-    // −6 %. Within the file ranges, so the plan's measured error must refuse them.
-    for c in ["1e8", "1e9"] {
+    // c4 = c5 = 1e10 N·s/m gave fingers 548 m/s² for 4 at the handle (D7); −6 % at 1e8. The
+    // band correction was fitted to the state-space response, which loses every digit there
+    // (B grows like c²); fitted to the model's second-order response the step is right again.
+    for c in ["1e7", "1e8", "1e9"] {
         let m = glove(&[("c4", c), ("c5", c)]).unwrap();
-        let err = bounded(20, move || plan_and_run(&m, 10_000.0, Integrator::Exact)).unwrap_err();
-        let msg = err.to_string();
-        assert!(
-            matches!(err, SimError::Inaccurate { .. } | SimError::Numerical { .. }),
-            "{msg}"
-        );
-        assert!(msg.contains("test-glove"), "{msg}");
-        let m = glove(&[("c4", c), ("c5", c)]).unwrap();
-        assert!(MultiSimulator::new(&[(&m, &m.sites())], 10_000.0).is_err());
+        let sites = m.sites();
+        let fs = 10_000.0;
+        let mut sim = Simulator::new(&m, &sites, fs, Integrator::Exact).unwrap();
+        assert!(sim.accuracy().max_magnitude_error < ACCURACY_TARGET, "{c}: {:?}", sim.accuracy());
+        // time domain: a steady 125 Hz sine (where the old plan was worst) at every site
+        let f = 125.0;
+        let n = 20_000;
+        let u: Vec<f64> = (0..n)
+            .map(|k| (2.0 * std::f64::consts::PI * f * k as f64 / fs).sin())
+            .collect();
+        let mut y = vec![0.0; sites.len() * n];
+        sim.process(&u, &mut y);
+        for (i, site) in sites.iter().enumerate() {
+            let got = amplitude(&y[i * n..(i + 1) * n], fs, f, 8000);
+            let want = m.transmissibility(*site, f).unwrap().norm();
+            assert!((got / want - 1.0).abs() < 0.005, "c = {c}, {site}: {got} vs {want}");
+        }
     }
-    // a stiff but sane glove still runs, within the limit
-    let m = glove(&[("c4", "1e4"), ("c5", "1e4")]).unwrap();
-    let sim = Simulator::new(&m, &m.sites(), 10_000.0, Integrator::Exact).unwrap();
-    assert!(sim.accuracy().max_magnitude_error <= MAX_MAGNITUDE_ERROR);
+}
+
+#[test]
+fn regression_inaccurate_plan_is_a_number_not_an_error() {
+    // a discretisation more than 5 % off the model's response is refused, naming the model
+    // (the built-in gloves are ~45 % off at 2.5 kHz, where 1250 Hz is the Nyquist frequency)
+    let m = glove(&[]).unwrap();
+    let err = Simulator::new(&m, &m.sites(), 2_500.0, Integrator::Exact).unwrap_err();
+    assert!(matches!(err, SimError::Inaccurate { .. }), "{err}");
+    let msg = err.to_string();
+    assert!(msg.contains("test-glove") && msg.contains("5 %"), "{msg}");
+    assert!(MultiSimulator::new(&[(&m, &m.sites())], 2_500.0).is_err());
+    // just above the target a warning states the measured error
+    let sim = Simulator::new(&m, &m.sites(), 8_000.0, Integrator::Exact).unwrap();
+    assert!(sim.warnings()[0].contains('%'));
 }
 
 #[test]
@@ -118,9 +152,9 @@ fn regression_sample_rate_1e200_hangs_in_svd() {
     let mut ss = m.state_space(&m.sites()).unwrap();
     ss.a[(8, 0)] = -1e300;
     let ss2 = ss.clone();
-    assert!(bounded(5, move || plan::Plan::new(&ss2, 1e200, true)).is_err());
+    assert!(bounded(5, move || plan::Plan::new(&ss2, 1e200, true, &|f| ss2.freqresp(f))).is_err());
     ss.a[(8, 0)] = f64::NAN;
-    assert!(bounded(5, move || plan::Plan::new(&ss, 10_000.0, true)).is_err());
+    assert!(bounded(5, move || plan::Plan::new(&ss, 10_000.0, true, &|f| ss.freqresp(f))).is_err());
 }
 
 #[test]
@@ -131,7 +165,7 @@ fn regression_nan_result_with_success() {
     let m = Model::for_glove("air-bladder").unwrap();
     let mut ss = m.state_space(&m.sites()).unwrap();
     ss.b[8] = f64::INFINITY;
-    let err = plan::Plan::new(&ss, 10_000.0, true).unwrap_err();
+    let err = plan::Plan::new(&ss, 10_000.0, true, &|f| ss.freqresp(f)).unwrap_err();
     assert!(err.contains("not finite"), "{err}");
 }
 
@@ -145,6 +179,9 @@ fn magnitude() -> impl Strategy<Value = String> {
         Just("-inf".to_string()),
         Just("0".to_string()),
         (0.001f64..1e6).prop_map(|v| format!("{v:e}")),
+        // inside the accepted ranges, to their edges: these reach the planner
+        (-6i32..=12).prop_map(|e| format!("1e{e}")),
+        (-6i32..=12).prop_map(|e| format!("1e{e}")),
     ]
 }
 
