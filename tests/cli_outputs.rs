@@ -233,10 +233,14 @@ fn regression_glove_test_simulates_a_meaningless_duration() {
     let o = havsim(&["glove-test", "--glove", "gel-filled", "--simulate", "0.0001"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("no meaningful transmissibility"), "{}", stderr(&o));
+    let o = havsim(&["glove-test", "--glove", "gel-filled", "--simulate", "2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("scatter"), "{}", stderr(&o));
+    // 2500 Hz cannot carry the H spectrum: warned, and the planner refuses the model there.
     let o = havsim(&[
         "glove-test", "--glove", "gel-filled", "--simulate", "2", "--fs", "2500",
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(2));
     let e = stderr(&o);
-    assert!(e.contains("scatter") && e.contains("--fs 2500"), "{e}");
+    assert!(e.contains("--fs 2500") && e.contains("sample at"), "{e}");
 }
