@@ -54,8 +54,40 @@ pub fn time_to_elv_h(a_hv: f64) -> f64 {
 /// ISO 5349-1:2001 Annex C: D_y = 31.8·A(8)^−1.06, years. The group-mean lifetime exposure
 /// after which 10 % of an exposed group is expected to show vibration-induced finger blanching.
 /// An epidemiological estimate for groups, not a prediction for a person. Infinite for A(8) = 0.
+/// Unchecked: outside [`BLANCHING_A8_RANGE`] use [`years_to_blanching_checked`].
 pub fn years_to_blanching(a8: f64) -> f64 {
     31.8 * a8.powf(-1.06)
+}
+
+/// The A(8) range, m/s², over which havsim prints the Annex C relation: the span of the data
+/// behind it (Annex C, figure C.1: about 2 to 20 m/s²; below 2 m/s² blanching is infrequent and
+/// the relation is not stated). Outside it there is no number to give.
+pub const BLANCHING_A8_RANGE: (f64, f64) = (2.0, 20.0);
+
+/// [`years_to_blanching`] inside [`BLANCHING_A8_RANGE`] (judged on A(8) as reported, 0.01 m/s²),
+/// `None` outside it.
+pub fn years_to_blanching_checked(a8: f64) -> Option<f64> {
+    let a = a8_as_reported(a8);
+    (BLANCHING_A8_RANGE.0..=BLANCHING_A8_RANGE.1)
+        .contains(&a)
+        .then(|| years_to_blanching(a8))
+}
+
+/// A(8) as reports print it, rounded to 0.01 m/s². Verdicts are judged on this value, so a
+/// printed "5.00" is never called "exceeded" and float noise on an exact 2.5 never "below".
+pub fn a8_as_reported(a8: f64) -> f64 {
+    (a8 * 100.0).round() / 100.0
+}
+
+/// The action value is *reached or exceeded*: A(8) ≥ 2.5 m/s² (Directive 2002/44/EC Art. 5.2).
+pub fn eav_reached(a8: f64) -> bool {
+    a8_as_reported(a8) >= EAV
+}
+
+/// The limit value is *exceeded*: A(8) > 5 m/s² (Art. 5.3: it "shall not be exceeded"); exactly
+/// 5.00 is at the limit, not above it.
+pub fn elv_exceeded(a8: f64) -> bool {
+    a8_as_reported(a8) > ELV
 }
 
 /// Parses a duration such as `"2h"`, `"45m"`, `"45min"`, `"1.5h"`, `"1h30m"`, `"90s"`,
@@ -186,15 +218,44 @@ impl ToolExposure {
     }
 }
 
-/// Where a daily exposure stands against the Directive 2002/44/EC values.
+/// Where a daily exposure stands against the Directive 2002/44/EC values (judged on A(8) as
+/// reported, see [`a8_as_reported`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum ExposureBand {
     /// A(8) below the EAV (2.5 m/s²).
     BelowEav,
-    /// EAV ≤ A(8) < ELV: action required.
-    AboveEav,
-    /// A(8) ≥ ELV (5 m/s²): must not be exceeded.
-    AboveElv,
+    /// EAV ≤ A(8) < ELV: the action value is reached or exceeded; action required.
+    EavReached,
+    /// A(8) = ELV (5.00 m/s²): at the limit value, not above it.
+    AtElv,
+    /// A(8) > ELV: the limit value is exceeded.
+    ElvExceeded,
+}
+
+impl ExposureBand {
+    /// The band of a daily exposure A(8), m/s².
+    pub fn of(a8: f64) -> ExposureBand {
+        let a = a8_as_reported(a8);
+        if a > ELV {
+            ExposureBand::ElvExceeded
+        } else if a == ELV {
+            ExposureBand::AtElv
+        } else if a >= EAV {
+            ExposureBand::EavReached
+        } else {
+            ExposureBand::BelowEav
+        }
+    }
+
+    /// Short text for reports and JSON: `below EAV`, `EAV reached`, `at ELV`, `ELV exceeded`.
+    pub fn label(self) -> &'static str {
+        match self {
+            ExposureBand::BelowEav => "below EAV",
+            ExposureBand::EavReached => "EAV reached",
+            ExposureBand::AtElv => "at ELV",
+            ExposureBand::ElvExceeded => "ELV exceeded",
+        }
+    }
 }
 
 /// A validated working day of tool exposures, and its daily exposure report.
@@ -268,14 +329,7 @@ impl DailyExposure {
 
     /// Where A(8) stands against the EAV and ELV.
     pub fn band(&self) -> ExposureBand {
-        let a8 = self.a8();
-        if a8 >= ELV {
-            ExposureBand::AboveElv
-        } else if a8 >= EAV {
-            ExposureBand::AboveEav
-        } else {
-            ExposureBand::BelowEav
-        }
+        ExposureBand::of(self.a8())
     }
 
     /// ISO 5349-1 Annex C group estimate D_y for this A(8), years (see [`years_to_blanching`]).

@@ -34,7 +34,7 @@ fn iso_5349_2_annex_e_forestry() {
     assert!((a8 - alt).abs() < 1e-12);
     let day = DailyExposure::from_pairs(&tools).unwrap();
     assert!((day.a8() - a8).abs() < 1e-12);
-    assert_eq!(day.band(), ExposureBand::AboveEav);
+    assert_eq!(day.band(), ExposureBand::EavReached);
     assert!((day.total_duration_h() - 5.0).abs() < 1e-12);
 }
 
@@ -58,7 +58,7 @@ fn hse_points_and_times() {
     assert!((day.points() - 158.0).abs() < 1e-9);
     assert_eq!(
         DailyExposure::from_pairs(&[(10.0, 4.0)]).unwrap().band(),
-        ExposureBand::AboveElv
+        ExposureBand::ElvExceeded
     );
     assert_eq!(
         DailyExposure::from_pairs(&[(2.0, 8.0)]).unwrap().band(),
@@ -166,4 +166,31 @@ fn checked_reports_validate_inputs() {
         .unwrap_err()
         .to_string();
     assert!(msg.contains("grinder") && msg.contains("> 0"), "{msg}");
+}
+
+#[test]
+fn regression_exactly_5_is_at_the_limit_not_above() {
+    // 5 m/s² for 8 h is A(8) = 5.00: at the limit value, which is exceeded only above it.
+    let day = DailyExposure::from_pairs(&[(5.0, 8.0)]).unwrap();
+    assert_eq!(day.band(), ExposureBand::AtElv);
+    assert!(!elv_exceeded(day.a8()) && eav_reached(day.a8()));
+    assert_eq!(ExposureBand::of(5.004), ExposureBand::AtElv);
+    assert_eq!(ExposureBand::of(5.006), ExposureBand::ElvExceeded);
+    // the action value is reached at exactly 2.5, also through float noise
+    let a = 2.5 * 1.3;
+    let t = time_to_eav_h(a);
+    assert_eq!(ExposureBand::of(partial_exposure(a, t)), ExposureBand::EavReached);
+    assert_eq!(ExposureBand::of(2.494), ExposureBand::BelowEav);
+    assert_eq!(ExposureBand::ElvExceeded.label(), "ELV exceeded");
+}
+
+#[test]
+fn regression_annex_c_years_only_inside_its_range() {
+    assert!(years_to_blanching_checked(1.5).is_none());
+    assert!(years_to_blanching_checked(25.0).is_none());
+    assert!(years_to_blanching_checked(0.0).is_none());
+    let d = years_to_blanching_checked(2.5).unwrap();
+    assert!((d - 12.04).abs() < 0.01, "{d}");
+    assert!(years_to_blanching_checked(BLANCHING_A8_RANGE.0).is_some());
+    assert!(years_to_blanching_checked(BLANCHING_A8_RANGE.1).is_some());
 }

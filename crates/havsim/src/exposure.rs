@@ -5,13 +5,15 @@
 use std::path::{Path, PathBuf};
 
 use havsim_iso::exposure::{self as iso, DailyExposure, ExposureBand, ToolExposure};
-use havsim_signal::ReadOptions;
+use havsim_signal::{ReadOptions, STANDARD_GRAVITY, Units};
 use serde::Serialize;
 
 use crate::JobError;
+use crate::batch::BatchResult;
 use crate::replay::{ReplayOptions, SignalSummary, replay};
+use crate::scenario::{Scenario, ToolSource};
 
-/// A tool as given: `NAME=VALUE@DURATION`, VALUE an a_hv in m/s² or a signal file.
+/// A tool as given: `NAME=VALUE[:UNITS]@DURATION`, VALUE an a_hv or a signal file.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ToolSpec {
     /// Label.
@@ -20,6 +22,9 @@ pub struct ToolSpec {
     pub value: ToolValue,
     /// Daily duration, h.
     pub duration_h: f64,
+    /// Units written after the value (`:g`, `:m/s2`); for a file they override the command's
+    /// `--units`, a number is already converted to m/s².
+    pub units: Option<Units>,
 }
 
 /// How a tool's a_hv is known.
@@ -32,11 +37,12 @@ pub enum ToolValue {
 }
 
 impl ToolSpec {
-    /// Parses `NAME=VALUE@DURATION` (e.g. `grinder=4.2@2h`, `drill=signals/drill.wav@1h30m`).
+    /// Parses `NAME=VALUE[:UNITS]@DURATION` (e.g. `grinder=4.2@2h`, `drill=drill.wav@1h30m`,
+    /// `logger=day.csv:g@2h`, `sander=0.7:g@30m`).
     pub fn parse(arg: &str) -> Result<ToolSpec, JobError> {
         let bad = |why: &str| {
             JobError::Invalid(format!(
-                "--tool '{arg}': {why}; write NAME=VALUE@DURATION, e.g. grinder=4.2@2h or drill=drill.wav@45m"
+                "--tool '{arg}': {why}; write NAME=VALUE@DURATION or NAME=VALUE:UNITS@DURATION, e.g. grinder=4.2@2h (a_hv in m/s²), logger=day.csv:g@2h or drill=drill.wav@45m"
             ))
         };
         let (name, rest) = arg.split_once('=').ok_or_else(|| bad("no '='"))?;
@@ -49,16 +55,35 @@ impl ToolSpec {
         }
         let duration_h = iso::parse_duration_h(duration.trim())
             .map_err(|e| JobError::Invalid(format!("--tool '{arg}': {e}")))?;
-        let value = match value.trim().parse::<f64>() {
-            Ok(a) if a.is_finite() && a > 0.0 => ToolValue::Ahv(a),
-            Ok(a) => return Err(bad(&format!("the magnitude {a} m/s² must be a number > 0"))),
-            Err(_) if value.trim().is_empty() => return Err(bad("the value is empty")),
-            Err(_) => ToolValue::Signal(PathBuf::from(value.trim())),
+        // `:UNITS` only when what follows the last colon is a unit (a path may hold colons)
+        let (value, units) = match value.rsplit_once(':') {
+            Some((v, u)) if !v.trim().is_empty() => match u.parse::<Units>() {
+                Ok(units) => (v.trim(), Some(units)),
+                Err(_) => (value.trim(), None),
+            },
+            _ => (value.trim(), None),
+        };
+        let factor = units.map_or(1.0, Units::factor);
+        let value = match value.parse::<f64>() {
+            Ok(a) if a.is_finite() && a > 0.0 => ToolValue::Ahv(a * factor),
+            Ok(a) => return Err(bad(&format!("the magnitude {a} must be a number > 0"))),
+            Err(_) if value.is_empty() => return Err(bad("the value is empty")),
+            // `4m/s2`, `4 m/s²`: a magnitude with a unit glued on, not a file name
+            Err(_)
+                if value.starts_with(|c: char| c.is_ascii_digit() || "+-.".contains(c))
+                    && !Path::new(value).exists() =>
+            {
+                return Err(bad(&format!(
+                    "'{value}' is neither a number nor an existing signal file; give the magnitude as a plain number in m/s² (grinder=4@2h) or with its unit after a colon (grinder=0.41:g@2h)"
+                )));
+            }
+            Err(_) => ToolValue::Signal(PathBuf::from(value)),
         };
         Ok(ToolSpec {
             name: name.to_string(),
             value,
             duration_h,
+            units,
         })
     }
 }
@@ -85,7 +110,8 @@ pub struct ToolReport {
     pub signal: Option<SignalSummary>,
 }
 
-/// The day's exposure.
+/// The day's exposure: the same object in `havsim exposure --format json` and in a batch's
+/// `results.json` (key `exposure`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ExposureReport {
     /// Daily exposure A(8) = √(Σ A_i(8)²), m/s².
@@ -94,16 +120,214 @@ pub struct ExposureReport {
     pub points: f64,
     /// Total exposure time, h.
     pub total_duration_h: f64,
-    /// A(8) ≥ 2.5 m/s².
-    pub exceeds_eav: bool,
-    /// A(8) ≥ 5 m/s².
-    pub exceeds_elv: bool,
-    /// `below EAV`, `above EAV` or `above ELV`.
+    /// The action value is reached or exceeded: A(8) ≥ 2.5 m/s² (as reported, 0.01 m/s²).
+    pub eav_reached: bool,
+    /// The limit value is exceeded: A(8) > 5 m/s² (as reported; exactly 5.00 is not).
+    pub elv_exceeded: bool,
+    /// `below EAV`, `EAV reached`, `at ELV` or `ELV exceeded`.
     pub band: String,
-    /// ISO 5349-1 Annex C: D_y = 31.8·A(8)^−1.06 years to 10 % prevalence of finger blanching.
-    pub years_to_blanching: f64,
+    /// Time of such work (these tools, their durations in the same proportions) that reaches
+    /// the EAV, h: total·(2.5/A(8))².
+    pub time_to_eav_h: f64,
+    /// Likewise for the ELV, h: total·(5/A(8))².
+    pub time_to_elv_h: f64,
+    /// The verdict in one sentence.
+    pub verdict: String,
+    /// ISO 5349-1 Annex C: D_y = 31.8·A(8)^−1.06 years to 10 % prevalence of finger blanching,
+    /// only inside the A(8) range the relation covers (`null` outside it).
+    pub years_to_blanching: Option<f64>,
+    /// The Annex C estimate in words, with its range (or why there is no number).
+    pub blanching: String,
+    /// Tools that failed and are missing from `a8` (batch); empty when the day is complete.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub missing_tools: Vec<String>,
+    /// Plausibility warnings (units).
+    pub warnings: Vec<String>,
     /// Per tool.
     pub tools: Vec<ToolReport>,
+}
+
+/// A number for messages: three significant digits or so, never 300 of them.
+fn num(x: f64) -> String {
+    let a = x.abs();
+    if !x.is_finite() || a == 0.0 {
+        format!("{x}")
+    } else if !(1e-3..1e5).contains(&a) {
+        format!("{x:.2e}")
+    } else if a >= 100.0 {
+        format!("{x:.0}")
+    } else if a >= 10.0 {
+        format!("{x:.1}")
+    } else if a >= 1.0 {
+        format!("{x:.2}")
+    } else {
+        format!("{x:.3}")
+    }
+}
+
+/// A duration in hours as people write it: `4 h 49 min`, `45 min`, `under 1 min`, and `more
+/// than 24 h` past a day (no working day reaches it).
+pub fn duration_text(h: f64) -> String {
+    if !h.is_finite() || h > 24.0 {
+        return "more than 24 h".into();
+    }
+    let m = (h * 60.0).round() as i64;
+    match (m / 60, m % 60) {
+        (0, 0) => "under 1 min".into(),
+        (0, m) => format!("{m} min"),
+        (h, 0) => format!("{h} h"),
+        (h, m) => format!("{h} h {m} min"),
+    }
+}
+
+/// Usual a_hv of hand-held power tools, m/s²; outside it the units are the likely mistake.
+pub const PLAUSIBLE_AHV: (f64, f64) = (0.3, 50.0);
+
+/// A warning when `a_hv` (read in `units`) is outside [`PLAUSIBLE_AHV`], with what the same
+/// data would give in the other unit.
+pub fn plausibility_warning(tool: &str, a_hv: f64, units: Units) -> Option<String> {
+    let (lo, hi) = PLAUSIBLE_AHV;
+    if (lo..=hi).contains(&a_hv) {
+        return None;
+    }
+    let (other, alt) = match units {
+        Units::MetresPerSecondSquared => ("in g", a_hv * STANDARD_GRAVITY),
+        Units::StandardGravity => ("in m/s²", a_hv / STANDARD_GRAVITY),
+    };
+    Some(format!(
+        "tool '{tool}': a_hv {} m/s² is unusually {} for a hand-held power tool (usually {lo}–{hi} m/s²); check the units: the same data {other} would be {} m/s²",
+        num(a_hv),
+        if a_hv < lo { "low" } else { "high" },
+        num(alt)
+    ))
+}
+
+/// One sentence: A(8), what it means against the EAV and ELV, and when such work reaches them.
+fn verdict(a8: f64, time_to_eav_h: f64, time_to_elv_h: f64, missing: &[String]) -> String {
+    let a = format!("A(8) {:.2} m/s²", a8);
+    let mut s = match ExposureBand::of(a8) {
+        ExposureBand::BelowEav => format!(
+            "{a}: below the action value (2.5 m/s²); the action value is reached after {} of such work",
+            duration_text(time_to_eav_h)
+        ),
+        ExposureBand::EavReached => format!(
+            "{a}: the action value is {}; the limit value is reached after {} of such work",
+            if iso::a8_as_reported(a8) == iso::EAV {
+                "reached"
+            } else {
+                "exceeded"
+            },
+            duration_text(time_to_elv_h)
+        ),
+        ExposureBand::AtElv => format!(
+            "{a}: at the limit value (5 m/s²), which must not be exceeded: any more of such work exceeds it"
+        ),
+        ExposureBand::ElvExceeded => format!(
+            "{a}: the limit value is exceeded; it is reached after {} of such work",
+            duration_text(time_to_elv_h)
+        ),
+    };
+    if !missing.is_empty() {
+        s.push_str(&format!(
+            " (INCOMPLETE: {} failed and {} missing, so this understates the day)",
+            missing.join(", "),
+            if missing.len() == 1 { "is" } else { "are" }
+        ));
+    }
+    s
+}
+
+/// The Annex C estimate in words, or why there is none.
+fn blanching_text(a8: f64) -> String {
+    let (lo, hi) = iso::BLANCHING_A8_RANGE;
+    match iso::years_to_blanching_checked(a8) {
+        Some(y) => format!(
+            "ISO 5349-1 Annex C: about {y:.1} years of such days until 10 % of an exposed group show finger blanching (a group estimate; the relation covers A(8) {lo}–{hi} m/s²)"
+        ),
+        None => format!(
+            "ISO 5349-1 Annex C: no estimate of years to finger blanching: A(8) {:.2} m/s² is outside the {lo}–{hi} m/s² the relation covers",
+            a8
+        ),
+    }
+}
+
+/// A tool of the day as evaluated: name, a_hv (m/s²), duration (h), the units it was read in,
+/// and the signal it came from.
+struct Evaluated {
+    name: String,
+    a_hv: f64,
+    duration_h: f64,
+    units: Units,
+    signal: Option<SignalSummary>,
+}
+
+fn assess(tools: Vec<Evaluated>, missing: Vec<String>) -> Result<ExposureReport, JobError> {
+    let mut day = DailyExposure::new(Vec::new())?;
+    let mut reports = Vec::with_capacity(tools.len());
+    let mut warnings = Vec::new();
+    for t in tools {
+        if reports.iter().any(|r: &ToolReport| r.name == t.name) {
+            return Err(JobError::Invalid(format!(
+                "two tools are named '{}'; name each tool once",
+                t.name
+            )));
+        }
+        let a_hv = t.a_hv;
+        if a_hv.is_nan() || a_hv <= 0.0 {
+            return Err(JobError::Invalid(format!(
+                "tool '{}': a_hv is {} m/s²; a tool's magnitude must be > 0",
+                t.name,
+                num(a_hv)
+            )));
+        }
+        let tool = ToolExposure::new(t.name.clone(), a_hv, t.duration_h)?;
+        if !tool.points().is_finite() {
+            return Err(JobError::Invalid(format!(
+                "tool '{}': a_hv {} m/s² is too large to give an exposure; check the value and its units",
+                t.name,
+                num(a_hv)
+            )));
+        }
+        warnings.extend(plausibility_warning(&t.name, a_hv, t.units));
+        reports.push(ToolReport {
+            name: t.name,
+            a_hv,
+            duration_h: t.duration_h,
+            a8: tool.partial_a8(),
+            points: tool.points(),
+            time_to_eav_h: iso::time_to_eav_h(a_hv),
+            time_to_elv_h: iso::time_to_elv_h(a_hv),
+            signal: t.signal,
+        });
+        day.push(tool)?;
+    }
+    let a8 = day.a8();
+    let total = day.total_duration_h();
+    // scaling every duration by k scales A(8)² by k
+    let time_to = |limit: f64| {
+        if a8 > 0.0 {
+            total * (limit / a8).powi(2)
+        } else {
+            f64::INFINITY
+        }
+    };
+    let (time_to_eav_h, time_to_elv_h) = (time_to(iso::EAV), time_to(iso::ELV));
+    Ok(ExposureReport {
+        a8,
+        points: day.points(),
+        total_duration_h: total,
+        eav_reached: iso::eav_reached(a8),
+        elv_exceeded: iso::elv_exceeded(a8),
+        band: day.band().label().to_string(),
+        time_to_eav_h,
+        time_to_elv_h,
+        verdict: verdict(a8, time_to_eav_h, time_to_elv_h, &missing),
+        years_to_blanching: iso::years_to_blanching_checked(a8),
+        blanching: blanching_text(a8),
+        missing_tools: missing,
+        warnings,
+        tools: reports,
+    })
 }
 
 /// The a_hv of a signal file at the handle (W_h, all three axes when present).
@@ -125,7 +349,8 @@ pub fn handle_ahv(
     Ok(r.signal)
 }
 
-/// Evaluates a working day; signal files are read with `read`, dropping `settle_s` seconds.
+/// Evaluates a working day; signal files are read with `read` (units per tool where given),
+/// dropping `settle_s` seconds.
 pub fn daily_exposure(
     tools: &[ToolSpec],
     read: &ReadOptions,
@@ -136,50 +361,56 @@ pub fn daily_exposure(
             "no tools: give at least one --tool NAME=VALUE@DURATION".into(),
         ));
     }
-    let mut day = DailyExposure::new(Vec::new())?;
-    let mut reports = Vec::with_capacity(tools.len());
+    let mut evaluated = Vec::with_capacity(tools.len());
     for t in tools {
-        let (a_hv, signal) = match &t.value {
-            ToolValue::Ahv(a) => (*a, None),
+        let (a_hv, units, signal) = match &t.value {
+            ToolValue::Ahv(a) => (*a, t.units.unwrap_or_default(), None),
             ToolValue::Signal(p) => {
-                let s = handle_ahv(p, read, settle_s)?;
-                (s.a_hv, Some(s))
+                let mut read = read.clone();
+                if let Some(u) = t.units {
+                    read.units = u;
+                }
+                let s = handle_ahv(p, &read, settle_s)?;
+                (s.a_hv, read.units, Some(s))
             }
         };
-        if a_hv.is_nan() || a_hv <= 0.0 {
-            return Err(JobError::Invalid(format!(
-                "tool '{}': a_hv is {a_hv} m/s²; a tool's magnitude must be > 0",
-                t.name
-            )));
-        }
-        let tool = ToolExposure::new(t.name.clone(), a_hv, t.duration_h)?;
-        reports.push(ToolReport {
+        evaluated.push(Evaluated {
             name: t.name.clone(),
             a_hv,
             duration_h: t.duration_h,
-            a8: tool.partial_a8(),
-            points: tool.points(),
-            time_to_eav_h: iso::time_to_eav_h(a_hv),
-            time_to_elv_h: iso::time_to_elv_h(a_hv),
+            units,
             signal,
         });
-        day.push(tool)?;
     }
-    let band = match day.band() {
-        ExposureBand::BelowEav => "below EAV",
-        ExposureBand::AboveEav => "above EAV",
-        ExposureBand::AboveElv => "above ELV",
-    };
-    Ok(ExposureReport {
-        a8: day.a8(),
-        points: day.points(),
-        total_duration_h: day.total_duration_h(),
-        exceeds_eav: day.a8() >= iso::EAV,
-        exceeds_elv: day.a8() >= iso::ELV,
-        band: band.to_string(),
-        years_to_blanching: day.years_to_blanching(),
-        tools: reports,
-    })
+    assess(evaluated, Vec::new())
+}
+
+/// The day's exposure at the handle of a batch, as `havsim exposure` gives it for the
+/// scenario's tools; tools that failed are listed as missing.
+pub fn batch_exposure(scenario: &Scenario, r: &BatchResult) -> Result<ExposureReport, JobError> {
+    let mut evaluated = Vec::new();
+    let mut missing = Vec::new();
+    for tool in &scenario.tools {
+        match r.tools.iter().find(|t| t.tool == tool.name) {
+            Some(t) => evaluated.push(Evaluated {
+                name: t.tool.clone(),
+                a_hv: t.signal.a_hv,
+                duration_h: t.duration_h,
+                units: match &tool.source {
+                    ToolSource::File { read, .. } => read.units,
+                    ToolSource::Synth { .. } => Units::MetresPerSecondSquared,
+                },
+                signal: None,
+            }),
+            None => missing.push(tool.name.clone()),
+        }
+    }
+    if evaluated.is_empty() {
+        return Err(JobError::Invalid(
+            "no tool of the scenario could be evaluated, so there is no daily exposure".into(),
+        ));
+    }
+    assess(evaluated, missing)
 }
 
 #[cfg(test)]
@@ -201,7 +432,7 @@ mod tests {
             assert!((got - want).abs() < 0.005, "{partial:?}");
         }
         assert!((r.a8 - 3.61).abs() < 0.005, "{}", r.a8);
-        assert!(r.exceeds_eav && !r.exceeds_elv);
+        assert!(r.eav_reached && !r.elv_exceeded);
     }
 
     #[test]
@@ -210,7 +441,7 @@ mod tests {
         assert!((r.points - 150.0).abs() < 1e-9);
         assert!((r.tools[0].time_to_eav_h - 2.0).abs() < 1e-12);
         assert!((r.tools[0].time_to_elv_h - 8.0).abs() < 1e-12);
-        assert!((r.years_to_blanching - 31.8 * r.a8.powf(-1.06)).abs() < 1e-9);
+        assert!((r.years_to_blanching.unwrap() - 31.8 * r.a8.powf(-1.06)).abs() < 1e-9);
     }
 
     #[test]
@@ -238,5 +469,112 @@ mod tests {
             ToolSpec::parse("d=missing.wav@1h").unwrap().value,
             ToolValue::Signal(_)
         ));
+    }
+
+    #[test]
+    fn regression_exactly_5_is_reported_at_the_limit_not_above() {
+        let r = day(&["breaker=5@8h"]);
+        assert!(r.eav_reached && !r.elv_exceeded, "{r:?}");
+        assert_eq!(r.band, "at ELV");
+        assert!(r.verdict.contains("at the limit value"), "{}", r.verdict);
+        let r = day(&["breaker=5.1@8h"]);
+        assert!(r.elv_exceeded && r.band == "ELV exceeded", "{r:?}");
+        // exactly the EAV: reached, not "exceeded"
+        let r = day(&["g=2.5@8h"]);
+        assert!(r.eav_reached && r.verdict.contains("action value is reached"), "{}", r.verdict);
+        let r = day(&["g=2@8h"]);
+        assert!(!r.eav_reached && r.band == "below EAV");
+    }
+
+    #[test]
+    fn verdict_gives_the_time_of_such_work_to_the_limit() {
+        // 4.5 h of this mix is A(8) 4.83; the same mix reaches 5 m/s² after 4.5·(5/4.83)² h
+        let r = day(&["a=4@2h", "b=9.006@1h", "c=7.012@1h30m"]);
+        assert!((r.a8 - 4.833).abs() < 0.001, "{}", r.a8);
+        let want = 4.5 * (5.0 / r.a8).powi(2);
+        assert!((r.time_to_elv_h - want).abs() < 1e-12);
+        assert!(
+            r.verdict
+                .starts_with("A(8) 4.83 m/s²: the action value is exceeded; the limit value is reached after 4 h 49 min of such work"),
+            "{}",
+            r.verdict
+        );
+        // scaled as claimed: that much of the mix is exactly the ELV
+        let k = r.time_to_elv_h / r.total_duration_h;
+        let scaled = day(&[
+            &format!("a=4@{}h", 2.0 * k),
+            &format!("b=9.006@{}h", k),
+            &format!("c=7.012@{}h", 1.5 * k),
+        ]);
+        assert!((scaled.a8 - 5.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn regression_times_past_a_day_are_not_printed_as_hours() {
+        assert_eq!(duration_text(200.0), "more than 24 h");
+        assert_eq!(duration_text(f64::INFINITY), "more than 24 h");
+        assert_eq!(duration_text(4.816), "4 h 49 min");
+        assert_eq!(duration_text(0.75), "45 min");
+        assert_eq!(duration_text(2.0), "2 h");
+        let r = day(&["sander=0.5@1h"]);
+        assert!(r.verdict.contains("more than 24 h"), "{}", r.verdict);
+    }
+
+    #[test]
+    fn regression_implausible_ahv_warns_about_units() {
+        let r = day(&["logger=0.2@2h"]);
+        assert_eq!(r.warnings.len(), 1, "{:?}", r.warnings);
+        assert!(
+            r.warnings[0].contains("check the units")
+                && r.warnings[0].contains("in g would be 1.96 m/s²"),
+            "{}",
+            r.warnings[0]
+        );
+        let r = day(&["x=60@1h"]);
+        assert!(r.warnings[0].contains("unusually high"), "{:?}", r.warnings);
+        let w = plausibility_warning("t", 98.0665, Units::StandardGravity).unwrap();
+        assert!(w.contains("in m/s² would be 10.0 m/s²"), "{w}");
+        assert!(day(&["g=4@2h"]).warnings.is_empty());
+        assert!(plausibility_warning("t", 0.3, Units::default()).is_none());
+    }
+
+    #[test]
+    fn regression_tool_magnitude_with_a_unit_is_a_form_error_not_a_missing_file() {
+        let e = ToolSpec::parse("a=4m/s2@2h").unwrap_err().to_string();
+        assert!(
+            e.contains("neither a number nor an existing signal file") && !e.contains("cannot read"),
+            "{e}"
+        );
+        assert!(ToolSpec::parse("a=4 m/s²@2h").is_err());
+        // units after a colon: numbers converted, files keep them for reading
+        let t = ToolSpec::parse("a=0.5:g@2h").unwrap();
+        assert_eq!(t.value, ToolValue::Ahv(0.5 * STANDARD_GRAVITY));
+        let t = ToolSpec::parse("logger=day.csv:g@2h").unwrap();
+        assert_eq!(t.value, ToolValue::Signal("day.csv".into()));
+        assert_eq!(t.units, Some(Units::StandardGravity));
+        let t = ToolSpec::parse("logger=C:\\data\\day.csv@2h").unwrap();
+        assert_eq!(t.units, None);
+    }
+
+    #[test]
+    fn regression_absurd_magnitudes_and_duplicate_names_are_errors() {
+        let specs = [ToolSpec::parse("x=1e200@1h").unwrap()];
+        let e = daily_exposure(&specs, &ReadOptions::default(), 0.0).unwrap_err();
+        assert!(e.to_string().contains("too large"), "{e}");
+        let specs: Vec<ToolSpec> = ["a=3@1h", "a=4@1h"]
+            .iter()
+            .map(|t| ToolSpec::parse(t).unwrap())
+            .collect();
+        let e = daily_exposure(&specs, &ReadOptions::default(), 0.0).unwrap_err();
+        assert!(e.to_string().contains("named 'a'"), "{e}");
+    }
+
+    #[test]
+    fn annex_c_outside_its_range_says_so() {
+        let r = day(&["g=1@2h"]);
+        assert!(r.years_to_blanching.is_none());
+        assert!(r.blanching.contains("outside"), "{}", r.blanching);
+        let r = day(&["g=5@3h"]);
+        assert!(r.years_to_blanching.is_some() && r.blanching.contains("2–20 m/s²"));
     }
 }
