@@ -147,3 +147,201 @@ fn regression_annex_c_years_only_inside_the_range_it_covers() {
     let t = ok(&["exposure", "--tool", "a=5@3h"]);
     assert!(t.contains("years of such days") && t.contains("covers A(8) 2–20 m/s²"), "{t}");
 }
+
+/// A 2-s tri-axial CSV at 10 kHz: 80 Hz sines of peak 2, 3 and 6 m/s² on x, y, z.
+fn triaxial_csv(dir: &Path) -> PathBuf {
+    let mut s = String::from("time_s,x,y,z\n");
+    for i in 0..20_000 {
+        let t = i as f64 / 10_000.0;
+        let w = (2.0 * std::f64::consts::PI * 80.0 * t).sin();
+        s.push_str(&format!("{t},{},{},{}\n", 2.0 * w, 3.0 * w, 6.0 * w));
+    }
+    let p = dir.join("tri.csv");
+    std::fs::write(&p, s).unwrap();
+    p
+}
+
+/// Equal JSON, numbers to 1e-12 relative (serde_json's float parsing may be off by an ulp).
+fn assert_same(a: &serde_json::Value, b: &serde_json::Value, at: &str) {
+    use serde_json::Value::{Array, Number, Object};
+    match (a, b) {
+        (Number(x), Number(y)) => {
+            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+            assert!((x - y).abs() <= 1e-12 * x.abs().max(y.abs()), "{at}: {x} vs {y}");
+        }
+        (Array(x), Array(y)) => {
+            assert_eq!(x.len(), y.len(), "{at}");
+            for (i, (p, q)) in x.iter().zip(y).enumerate() {
+                assert_same(p, q, &format!("{at}[{i}]"));
+            }
+        }
+        (Object(x), Object(y)) => {
+            let keys = |o: &serde_json::Map<String, serde_json::Value>| {
+                o.keys().cloned().collect::<Vec<_>>()
+            };
+            assert_eq!(keys(x), keys(y), "{at}");
+            for (k, p) in x {
+                assert_same(p, &y[k], &format!("{at}.{k}"));
+            }
+        }
+        _ => assert_eq!(a, b, "{at}"),
+    }
+}
+
+fn scenario(dir: &Path, body: &str) -> PathBuf {
+    let p = dir.join("day.toml");
+    std::fs::write(&p, body).unwrap();
+    p
+}
+
+#[test]
+fn regression_triaxial_axes_in_replay_table_and_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = triaxial_csv(dir.path());
+    let f = f.to_str().unwrap();
+    let table = ok(&["replay", f, "--glove", "bare", "--settle", "0.5"]);
+    assert!(table.contains("handle axes: a_hw,x = ") && table.contains("a_hw,z = "), "{table}");
+    let csv = ok(&["replay", f, "--glove", "bare", "--settle", "0.5", "--format", "csv"]);
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| head.iter().position(|h| *h == n).unwrap_or_else(|| panic!("{n}: {head:?}"));
+    let handle: Vec<&str> = lines.find(|l| l.contains(",handle,")).unwrap().split(',').collect();
+    let ax: Vec<f64> = ["a_hw_x", "a_hw_y", "a_hw_z"]
+        .iter()
+        .map(|n| handle[col(n)].parse().unwrap())
+        .collect();
+    let a_hv: f64 = handle[col("a_hv")].parse().unwrap();
+    assert!(ax[0] > 0.0 && ax[1] > ax[0] && ax[2] > ax[1], "{ax:?}");
+    let rss = ax.iter().map(|a| a * a).sum::<f64>().sqrt();
+    assert!((a_hv - rss).abs() < 1e-9 * a_hv, "{a_hv} vs {rss}");
+}
+
+#[test]
+fn regression_batch_states_the_days_exposure_as_exposure_does() {
+    let dir = tempfile::tempdir().unwrap();
+    let tri = triaxial_csv(dir.path());
+    let scen = scenario(
+        dir.path(),
+        &format!(
+            r#"
+[scenario]
+name = "day"
+gloves = ["bare"]
+[options]
+settle_s = 0.5
+sites = ["palm"]
+[[tools]]
+name = "grinder"
+duration = "2h"
+synth = "grinder"
+[tools.params]
+duration_s = 2
+sample_rate_hz = 10000
+ahv = 4
+[[tools]]
+name = "tri"
+duration = "3h"
+signal = "{}"
+"#,
+            tri.file_name().unwrap().to_str().unwrap()
+        ),
+    );
+    let out = dir.path().join("out");
+    let o = havsim(&["batch", scen.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    let e = &v["exposure"];
+    // the same object `havsim exposure` prints for these tools
+    let tools: Vec<String> = e["tools"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| format!("{}={}@{}h", t["name"].as_str().unwrap(), t["a_hv"], t["duration_h"]))
+        .collect();
+    let mut args = vec!["exposure", "--format", "json"];
+    for t in &tools {
+        args.extend(["--tool", t.as_str()]);
+    }
+    let want = json(&args);
+    assert_same(e, &want, "exposure");
+    for k in ["a8", "points", "eav_reached", "elv_exceeded", "band", "verdict"] {
+        assert!(!e[k].is_null(), "{k}");
+    }
+    let verdict = e["verdict"].as_str().unwrap();
+    assert!(verdict.starts_with("A(8) "), "{verdict}");
+    assert!(text.contains(verdict), "stdout states the verdict: {text}");
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains(verdict), "{report}");
+    // tri-axial: per-axis values in the table and the CSV
+    assert!(text.contains("a_hw,x = "), "{text}");
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    assert!(csv.lines().next().unwrap().ends_with("a_hw_x,a_hw_y,a_hw_z,a_hv"), "{csv}");
+}
+
+#[test]
+fn regression_batch_without_out_writes_to_results_and_says_where() {
+    let dir = tempfile::tempdir().unwrap();
+    let scen = scenario(
+        dir.path(),
+        r#"
+[scenario]
+name = "Night Shift"
+gloves = ["bare"]
+[options]
+sites = ["palm"]
+[[tools]]
+name = "grinder"
+duration = "2h"
+synth = "grinder"
+[tools.params]
+duration_s = 1
+sample_rate_hz = 10000
+"#,
+    );
+    let o = havsim_in(dir.path(), &["batch", scen.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let want = Path::new("results").join("night-shift");
+    assert!(dir.path().join(&want).join("results.json").exists());
+    assert!(stderr(&o).contains(&want.display().to_string()), "{}", stderr(&o));
+}
+
+/// README.md's ```text block after "$ havsim batch scenarios/workshop.toml".
+fn readme_batch_block(readme: &str) -> Option<String> {
+    let start = readme.find("\n$ havsim batch scenarios/workshop.toml\n")?;
+    let body = &readme[start..].splitn(3, '\n').nth(2)?;
+    let end = body.find("\n```")?;
+    Some(body[..end].to_string())
+}
+
+#[test]
+fn readme_batch_output_is_what_the_program_prints() {
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let block = readme_batch_block(&readme)
+        .expect("README.md has a ```text block starting with `$ havsim batch scenarios/workshop.toml`");
+    let dir = tempfile::tempdir().unwrap();
+    let got = ok(&["batch", "scenarios/workshop.toml", "--out", dir.path().to_str().unwrap()]);
+    let got = got.trim_end();
+    if block.trim_end() != got {
+        let actual = Path::new(env!("CARGO_TARGET_TMPDIR")).join("README-batch.txt");
+        std::fs::write(&actual, got).unwrap();
+        let first = block
+            .lines()
+            .zip(got.lines())
+            .position(|(a, b)| a != b)
+            .unwrap_or(block.lines().count().min(got.lines().count()));
+        panic!(
+            "README.md's batch output (the ```text block after `$ havsim batch scenarios/workshop.toml`) \
+             differs from what the program prints, first at line {} of the block:\n  README:  {:?}\n  program: {:?}\n\
+             If the program is right, regenerate the block: from the repository root run\n  \
+             cargo run --release -q -- batch scenarios/workshop.toml --out /tmp/workshop 2>/dev/null\n\
+             and paste its stdout under the `$ havsim batch scenarios/workshop.toml` line, replacing the old \
+             output up to the closing ``` (this run's output is also in {}).",
+            first + 1,
+            block.lines().nth(first).unwrap_or(""),
+            got.lines().nth(first).unwrap_or(""),
+            actual.display()
+        );
+    }
+}

@@ -109,6 +109,9 @@ pub struct BatchResult {
     pub model: String,
     /// What the numbers are.
     pub note: String,
+    /// The day's exposure at the handle, as `havsim exposure --format json` gives it for the
+    /// scenario's tools (`None` when no tool could be evaluated).
+    pub exposure: Option<crate::exposure::ExposureReport>,
 }
 
 fn open_source(tool: &Tool) -> Result<Box<dyn SignalSource>, JobError> {
@@ -208,7 +211,9 @@ fn run_on_current_pool(
             r
         })
         .collect();
-    assemble(scenario, models, &tasks, outcomes)
+    let mut r = assemble(scenario, models, &tasks, outcomes);
+    r.exposure = crate::exposure::batch_exposure(scenario, &r).ok();
+    r
 }
 
 fn assemble(
@@ -374,6 +379,7 @@ fn assemble(
             None => "built-in bent-arm (Sabu et al. 2022)".to_string(),
         },
         note: crate::replay::MODEL_ESTIMATE_NOTE.to_string(),
+        exposure: None,
     }
 }
 

@@ -22,7 +22,8 @@ pub struct Args {
     /// Worker threads (default: all cores).
     #[arg(long, value_name = "N")]
     jobs: Option<usize>,
-    /// Folder for the results, plots and report.md (default: the scenario's `out`, if any).
+    /// Folder for the results, plots and report.md. Default: the scenario's `out`, else
+    /// results/<scenario name> in the current folder.
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
     /// A model file instead of the scenario's (or the built-in) model.
@@ -60,7 +61,7 @@ fn pct(c: Option<f64>) -> String {
 /// The per-tool table: tool, glove, site, a_w, change, A(8); `csv`: full precision and empty
 /// cells where the table shows "-".
 fn tool_table(r: &BatchResult, csv: bool) -> Table {
-    let mut t = Table::new(&[
+    let mut columns = vec![
         ("tool", ""),
         ("glove", ""),
         ("site", ""),
@@ -69,7 +70,11 @@ fn tool_table(r: &BatchResult, csv: bool) -> Table {
         ("a8", "m/s2"),
         ("a8_from", ""),
         ("duration_h", "h"),
-    ]);
+    ];
+    if csv {
+        columns.extend(super::AXIS_COLUMNS); // the handle's axes and a_hv
+    }
+    let mut t = Table::new(&columns);
     for tool in &r.tools {
         for row in &tool.results {
             let (a_w, change, a8) = if csv {
@@ -96,6 +101,9 @@ fn tool_table(r: &BatchResult, csv: bool) -> Table {
                 row.detail.a8_from.into(),
                 format!("{}", tool.duration_h),
             ]);
+            if csv && let Some(last) = t.rows.last_mut() {
+                last.extend(super::axis_cells(&tool.signal, row.site == "handle"));
+            }
         }
     }
     t
@@ -194,6 +202,10 @@ fn render(r: &BatchResult, format: Format) -> Result<String> {
                 },
             ));
             out.push_str(&day_table(r, false).render(f));
+            if let Some(e) = &r.exposure {
+                out.push_str(&heading("Daily exposure at the handle (as havsim exposure gives it)"));
+                out.push_str(&super::exposure::render(e, f)?);
+            }
             out.push_str(&heading(
                 "Gloves ranked per tool and site (lowest a_w first)",
             ));
@@ -385,6 +397,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
             eprintln!("havsim: warning: {}: {w}", tool.tool);
         }
     }
+    if let Some(e) = &r.exposure {
+        super::report_warnings(&[], &e.warnings);
+    }
     for f in &r.failures {
         eprintln!(
             "havsim: error: tool '{}'{}: {}",
@@ -396,7 +411,12 @@ pub fn run(a: Args) -> Result<ExitCode> {
             f.error
         );
     }
-    if let Some(dir) = a.out.clone().or(scenario.out.clone()) {
+    // never silently nothing: without --out or the scenario's `out`, results/<scenario name>
+    let dir = a.out.clone().or(scenario.out.clone()).unwrap_or_else(|| {
+        let name = slug(&scenario.name);
+        Path::new("results").join(if name.is_empty() { "scenario".into() } else { name })
+    });
+    {
         let files = write_outputs(&dir, &r, &models)?;
         eprintln!("havsim: wrote {} files to {}", files.len(), dir.display());
     }

@@ -85,14 +85,51 @@ pub fn report_warnings(notes: &[String], warnings: &[String]) {
 
 /// One line on where a tool's a_hv came from: the signal, and the axis rule (ISO 5349-2).
 pub fn signal_line(tool: &str, s: &havsim::replay::SignalSummary) -> String {
-    format!(
+    let mut line = format!(
         "{tool}: {} ({} s at {} Hz), a_hv = {} m/s2 from {}",
         s.source,
         crate::output::sig(s.duration_s, 4),
         s.sample_rate_hz,
         crate::output::sig(s.a_hv, 4),
         s.a_hv_method
-    )
+    );
+    if let Some(axes) = axes_text(s) {
+        line.push_str(&format!(" ({axes})"));
+    }
+    line
+}
+
+/// The handle's per-axis a_hw of a tri-axial signal, for people: `a_hw,x = 1.234, ... m/s2`.
+pub fn axes_text(s: &havsim::replay::SignalSummary) -> Option<String> {
+    let axes = s.axes.as_ref()?;
+    let parts: Vec<String> = axes
+        .iter()
+        .zip(["x", "y", "z"])
+        .map(|(a, n)| format!("a_hw,{n} = {}", crate::output::sig(a.a_hw, 4)))
+        .collect();
+    Some(format!("{} m/s2", parts.join(", ")))
+}
+
+/// CSV columns for the handle's axes and a_hv (`a_hw_x`, `a_hw_y`, `a_hw_z`, `a_hv`).
+pub const AXIS_COLUMNS: [(&str, &str); 4] = [
+    ("a_hw_x", "m/s2"),
+    ("a_hw_y", "m/s2"),
+    ("a_hw_z", "m/s2"),
+    ("a_hv", "m/s2"),
+];
+
+/// The [`AXIS_COLUMNS`] cells of a row: filled on handle rows (the axes only for tri-axial
+/// signals), empty elsewhere; full precision.
+pub fn axis_cells(s: &havsim::replay::SignalSummary, handle_row: bool) -> Vec<String> {
+    if !handle_row {
+        return vec![String::new(); 4];
+    }
+    let mut cells: Vec<String> = match &s.axes {
+        Some(axes) => axes.iter().map(|a| format!("{}", a.a_hw)).collect(),
+        None => vec![String::new(); 3],
+    };
+    cells.push(format!("{}", s.a_hv));
+    cells
 }
 
 /// The output format a signal file's extension names: `.wav` or `.csv`, nothing else.

@@ -148,7 +148,8 @@ pub fn render(r: &ReplayResult, format: Format) -> Result<String> {
     if format == Format::Json {
         return output::json(r);
     }
-    let mut t = Table::new(&[
+    let csv = format == Format::Csv;
+    let mut columns = vec![
         ("glove", ""),
         ("site", ""),
         ("a_w_rms", "m/s2"),
@@ -159,8 +160,11 @@ pub fn render(r: &ReplayResult, format: Format) -> Result<String> {
         ("change_vs_bare", "%"),
         ("a8", "m/s2"),
         ("a8_from", ""),
-    ]);
-    let csv = format == Format::Csv;
+    ];
+    if csv {
+        columns.extend(super::AXIS_COLUMNS);
+    }
+    let mut t = Table::new(&columns);
     // CSV: full precision, empty cells for undefined values; table: rounded, "-".
     let num = |x: f64, digits: usize| {
         if csv {
@@ -213,6 +217,11 @@ pub fn render(r: &ReplayResult, format: Format) -> Result<String> {
                 String::new()
             },
         ]);
+        if csv
+            && let Some(last) = t.rows.last_mut()
+        {
+            last.extend(super::axis_cells(&r.signal, row.site == "handle"));
+        }
     }
     if format == Format::Csv {
         return Ok(t.render_csv());
@@ -227,6 +236,9 @@ pub fn render(r: &ReplayResult, format: Format) -> Result<String> {
         sig(s.a_hv, 4),
         s.a_hv_method
     );
+    if let Some(axes) = super::axes_text(s) {
+        out.push_str(&format!("handle axes: {axes}\n"));
+    }
     if let Some(h) = r.daily_hours {
         out.push_str(&format!(
             "daily exposure {h} h: A(8) = {} m/s2 at the handle (compliance value)\n",
