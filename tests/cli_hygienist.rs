@@ -345,3 +345,113 @@ fn readme_batch_output_is_what_the_program_prints() {
         );
     }
 }
+
+#[test]
+fn hygienists_page_example_is_what_the_program_prints() {
+    let page = std::fs::read_to_string(root().join("docs/hygienists.md")).unwrap();
+    let cmd = "$ havsim exposure --tool grinder=4.0@2h --tool drill=9.0@1h\n";
+    let start = page.find(cmd).expect("docs/hygienists.md shows the exposure example") + cmd.len();
+    let block = &page[start..start + page[start..].find("\n```").unwrap()];
+    let got = ok(&["exposure", "--tool", "grinder=4.0@2h", "--tool", "drill=9.0@1h"]);
+    assert_eq!(
+        block,
+        got.trim_end(),
+        "docs/hygienists.md: replace the example's output with what `havsim exposure --tool grinder=4.0@2h --tool drill=9.0@1h` prints"
+    );
+}
+
+const COMMANDS: &[&str] = &[
+    "transmissibility", "model", "replay", "simulate", "synth", "exposure", "glove-test", "batch",
+    "glove", "docs",
+];
+
+#[test]
+fn regression_every_help_has_examples_and_names_docs_an_installed_binary_has() {
+    let top = ok(&["--help"]);
+    assert!(top.contains("EXAMPLES:") && top.contains("havsim docs"), "{top}");
+    for c in COMMANDS {
+        let h = ok(&[c, "--help"]);
+        assert!(h.contains("EXAMPLES:\n  havsim "), "{c} --help has no EXAMPLES: {h}");
+        // an installed binary has no docs/ folder: help names `havsim docs NAME` topics
+        for file in ["docs/", "README", "iso.md", "model.md", "signals.md", "outputs.md", "simulation.md"] {
+            assert!(!h.contains(file), "{c} --help cites {file}: {h}");
+        }
+        for topic in h.split("havsim docs ").skip(1) {
+            let name: String = topic.chars().take_while(|c| c.is_ascii_alphanumeric()).collect();
+            if !name.is_empty() {
+                ok(&["docs", &name]);
+            }
+        }
+    }
+    // defaults are shown
+    assert!(ok(&["exposure", "--help"]).contains("[default: table]"));
+    assert!(ok(&["synth", "--help"]).contains("Default: 20000"));
+}
+
+#[test]
+fn regression_simulate_help_says_bare_by_default_as_it_runs() {
+    let h = ok(&["simulate", "--help"]);
+    assert!(h.contains("Without --glove: the bare hand only"), "{h}");
+    assert!(!h.contains("none means bare and both"), "{h}");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s.csv");
+    let o = havsim(&["simulate", "signals/grinder.wav", "-o", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let head = std::fs::read_to_string(&out).unwrap();
+    let head = head.lines().find(|l| !l.starts_with('#')).unwrap().to_string();
+    assert!(!head.contains("air-bladder") && !head.contains("gel-filled"), "{head}");
+}
+
+#[test]
+fn docs_are_built_in() {
+    let list = ok(&["docs"]);
+    for t in ["hygienists", "outputs", "scenarios", "signals", "model", "iso"] {
+        assert!(list.contains(t), "{list}");
+    }
+    let page = ok(&["docs", "hygienists"]);
+    assert_eq!(page, std::fs::read_to_string(root().join("docs/hygienists.md")).unwrap());
+    assert!(fails(&["docs", "nonsense"]).contains("hygienists"));
+    // no page of the docs cites files the repository does not have
+    for t in ["iso", "signals", "simulation", "model", "outputs", "hygienists"] {
+        assert!(!ok(&["docs", t]).contains("shared/spec"), "{t}");
+    }
+}
+
+#[test]
+fn glove_and_model_templates_load_as_they_are() {
+    let dir = tempfile::tempdir().unwrap();
+    let g = dir.path().join("my-glove.toml");
+    std::fs::write(&g, ok(&["glove", "template"])).unwrap();
+    let g = g.to_str().unwrap();
+    let v = json(&[
+        "transmissibility", "--glove", "air-bladder", "--glove", g, "--freq", "145", "--site",
+        "palm", "--format", "json",
+    ]);
+    // the template is the air-bladder glove written in g and kN/m: the same response
+    let rows = v["results"].as_array().unwrap_or_else(|| panic!("{v}"));
+    let mags: Vec<f64> = rows.iter().map(|r| r["magnitude"].as_f64().unwrap()).collect();
+    assert_eq!(mags.len(), 2, "{v}");
+    assert!((mags[0] - mags[1]).abs() < 1e-9 * mags[0], "{mags:?}");
+    let m = dir.path().join("my-arm.toml");
+    let text = ok(&["model", "template"]);
+    assert!(text.starts_with('#') && text.contains("[parameters]"));
+    std::fs::write(&m, text).unwrap();
+    let a = ok(&["model", "--format", "json"]);
+    let b = ok(&["model", "--model", m.to_str().unwrap(), "--format", "json"]);
+    let (a, b): (serde_json::Value, serde_json::Value) =
+        (serde_json::from_str(&a).unwrap(), serde_json::from_str(&b).unwrap());
+    assert_eq!(a["undamped_modes"], b["undamped_modes"]);
+}
+
+#[test]
+fn regression_glove_file_type_errors_name_no_rust_types() {
+    let dir = tempfile::tempdir().unwrap();
+    let g = dir.path().join("g.toml");
+    let template = ok(&["glove", "template"]);
+    std::fs::write(&g, template.replace("value = 57,", "value = \"57\",")).unwrap();
+    let e = fails(&["model", "--glove", g.to_str().unwrap()]);
+    assert!(e.contains("expected a number") && !e.contains("f64"), "{e}");
+    std::fs::write(&g, template.replace("k7 = { value = 923,     unit = \"N/m\" }", "k7 = 923")).unwrap();
+    let e = fails(&["model", "--glove", g.to_str().unwrap()]);
+    assert!(!e.contains("Raw") && !e.contains("struct"), "{e}");
+}

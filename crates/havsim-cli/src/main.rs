@@ -13,7 +13,18 @@ use clap::{Parser, Subcommand};
 /// Transmitted values at the fingers, palm and forearm are model estimates for research and glove
 /// selection; the A(8) for compliance is always the handle's.
 #[derive(Parser)]
-#[command(name = "havsim", version, propagate_version = true)]
+#[command(
+    name = "havsim",
+    version,
+    propagate_version = true,
+    after_help = "EXAMPLES:
+  havsim exposure --tool grinder=4@2h --tool drill=signals/hammer-drill.wav@1h
+  havsim replay signals/grinder.wav --daily-hours 2 --settle 0.5
+  havsim batch scenarios/workshop.toml
+
+Every command has --help with examples. The documentation is built in: havsim docs (topics),
+havsim docs hygienists (from a logger file to a verdict)."
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -37,6 +48,10 @@ enum Command {
     GloveTest(cmd::glove_test::Args),
     /// Every tool x glove of a scenario in parallel: which glove helps where, the day's A(8).
     Batch(cmd::batch::Args),
+    /// Glove files: `havsim glove template` prints one to start from.
+    Glove(cmd::glove::Args),
+    /// The documentation, built in: `havsim docs` lists the topics.
+    Docs(cmd::docs::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -50,6 +65,8 @@ fn main() -> std::process::ExitCode {
         Command::Exposure(a) => cmd::exposure::run(a),
         Command::GloveTest(a) => cmd::glove_test::run(a),
         Command::Batch(a) => cmd::batch::run(a),
+        Command::Glove(a) => cmd::glove::run(a),
+        Command::Docs(a) => cmd::docs::run(a),
     };
     match result {
         Ok(code) => code,

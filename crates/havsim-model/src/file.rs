@@ -52,6 +52,24 @@ impl Unit {
         })
     }
 
+    /// A spelling with a scale to the unit above: `kN/m`, `N/mm` (×1000 N/m), `kN s/m`,
+    /// `N s/mm` (×1000 N s/m), `g` (×0.001 kg); the plain spellings with scale 1.
+    fn parse_scaled(text: &str) -> Option<(Unit, f64)> {
+        if let Some(u) = Unit::parse(text) {
+            return Some((u, 1.0));
+        }
+        let norm: String = text
+            .chars()
+            .filter(|c| !c.is_whitespace() && *c != '·' && *c != '*' && *c != '.')
+            .collect();
+        Some(match norm.as_str() {
+            "kN/m" | "N/mm" => (Unit::NewtonPerMetre, 1e3),
+            "kNs/m" | "Ns/mm" => (Unit::NewtonSecondPerMetre, 1e3),
+            "g" => (Unit::Kilogram, 1e-3),
+            _ => return None,
+        })
+    }
+
     /// The canonical spelling, as havsim prints it.
     pub fn symbol(self) -> &'static str {
         match self {
@@ -248,7 +266,36 @@ enum RawCoefficient {
 
 fn toml_error(file: &str, text: &str, err: toml::de::Error) -> ModelError {
     let line = err.span().map(|s| line_of(text, s.start));
-    ModelError::new(file, line, err.message().trim().to_string())
+    ModelError::new(file, line, plain_toml_message(err.message().trim()))
+}
+
+/// A TOML/serde message without Rust's type names: `expected f64` → `expected a number`,
+/// `struct RawParameter` → `a table`, and so on.
+pub fn plain_toml_message(msg: &str) -> String {
+    if msg.contains("did not match any variant of untagged enum") {
+        return "expected a number or a parameter name".into();
+    }
+    let mut out = Vec::new();
+    let mut words = msg.split(' ').peekable();
+    while let Some(w) = words.next() {
+        let (core, tail) = w.split_at(w.trim_end_matches([',', '.', ';', ')']).len());
+        let plain = match core {
+            "f64" | "f32" => "a number",
+            "usize" | "u64" | "u32" | "u16" | "u8" | "i64" | "i32" => "a whole number",
+            "sequence" => "list",
+            "map" => "table",
+            "struct" | "enum" => {
+                if let Some(next) = words.next() {
+                    let t = &next[next.trim_end_matches([',', '.', ';', ')']).len()..];
+                    out.push(format!("a table{t}"));
+                }
+                continue;
+            }
+            _ => core,
+        };
+        out.push(format!("{plain}{tail}"));
+    }
+    out.join(" ").replace("a a ", "a ").replace("an a ", "a ")
 }
 
 fn read_text(path: &Path) -> Result<String, ModelError> {
@@ -271,16 +318,20 @@ fn parse_parameters(
         let line = line_of(text, p.span().start);
         let name = name.into_inner();
         let p = p.into_inner();
-        let unit = Unit::parse(&p.unit).ok_or_else(|| {
+        let (unit, scale) = Unit::parse_scaled(&p.unit).ok_or_else(|| {
             ModelError::new(
                 file,
                 Some(line),
                 format!(
-                    "parameter '{name}': unknown unit '{}'; use one of kg, kg m^2, m, N/m, N s/m, N m/rad, N m s/rad",
+                    "parameter '{name}': unknown unit '{}'; use one of kg, g, kg m^2, m, N/m, kN/m, N/mm, N s/m, N s/mm, N m/rad, N m s/rad",
                     p.unit
                 ),
             )
         })?;
+        let p = RawParameter {
+            value: p.value * scale,
+            ..p
+        };
         if !p.value.is_finite() {
             return Err(ModelError::new(
                 file,
@@ -548,5 +599,33 @@ impl Glove {
                 BUILTIN_GLOVES.join(", ")
             ),
         ))
+    }
+}
+
+#[cfg(test)]
+mod plain_message_tests {
+    use super::*;
+
+    #[test]
+    fn regression_toml_type_errors_name_no_rust_types() {
+        for (raw, want) in [
+            ("invalid type: string \"57\", expected f64", "invalid type: string \"57\", expected a number"),
+            ("invalid type: integer `5`, expected struct RawParameter", "invalid type: integer `5`, expected a table"),
+            ("invalid type: string \"x\", expected a sequence", "invalid type: string \"x\", expected a list"),
+            ("data did not match any variant of untagged enum RawCoefficient", "expected a number or a parameter name"),
+            ("invalid type: floating point `1.5`, expected usize", "invalid type: floating point `1.5`, expected a whole number"),
+        ] {
+            assert_eq!(plain_toml_message(raw), want);
+        }
+    }
+
+    #[test]
+    fn glove_units_with_prefixes_are_scaled() {
+        assert_eq!(Unit::parse_scaled("kN/m"), Some((Unit::NewtonPerMetre, 1e3)));
+        assert_eq!(Unit::parse_scaled("N/mm"), Some((Unit::NewtonPerMetre, 1e3)));
+        assert_eq!(Unit::parse_scaled("N s/mm"), Some((Unit::NewtonSecondPerMetre, 1e3)));
+        assert_eq!(Unit::parse_scaled("g"), Some((Unit::Kilogram, 1e-3)));
+        assert_eq!(Unit::parse_scaled("N/m"), Some((Unit::NewtonPerMetre, 1.0)));
+        assert_eq!(Unit::parse_scaled("furlong"), None);
     }
 }

@@ -100,9 +100,9 @@ fn zero_mass_makes_the_mass_matrix_singular() {
 fn unknown_and_wrong_units() {
     let e = model_err(&MODEL.replace(
         "value = 4123,   unit = \"N/m\"",
-        "value = 4123,   unit = \"N/mm\"",
+        "value = 4123,   unit = \"N/cm\"",
     ));
-    assert!(e.message.contains("unknown unit 'N/mm'"), "{e}");
+    assert!(e.message.contains("unknown unit 'N/cm'"), "{e}");
     let e = model_err(&MODEL.replace(
         "value = 4123,   unit = \"N/m\"",
         "value = 4123,   unit = \"N s/m\"",

@@ -185,7 +185,7 @@ impl Scenario {
         let raw: RawScenario = toml::from_str(text).map_err(|e| {
             err(
                 e.span().map(|s| line_of(text, s.start)),
-                e.message().trim().to_string(),
+                havsim_model::file::plain_toml_message(e.message().trim()),
             )
         })?;
         let base = path.parent().unwrap_or(Path::new("")).to_path_buf();

@@ -16,8 +16,15 @@ use crate::plot::{Panel, Series, grouped_bars, log_log_panels};
 /// Evaluate every tool × glove of a scenario in parallel: which glove helps which part of the
 /// hand, by how much, and the day's A(8).
 #[derive(clap::Args, Debug)]
+#[command(after_help = "EXAMPLES:
+  havsim batch scenarios/workshop.toml
+  havsim batch day.toml --out results/monday --jobs 2
+  havsim batch day.toml --format json > day.json
+
+The day's exposure at the handle and its verdict are printed as havsim exposure gives them.
+More: havsim docs scenarios, havsim docs outputs")]
 pub struct Args {
-    /// The scenario file (TOML; see scenarios/README.md).
+    /// The scenario file (TOML; `havsim docs scenarios`).
     scenario: PathBuf,
     /// Worker threads (default: all cores).
     #[arg(long, value_name = "N")]
@@ -29,7 +36,7 @@ pub struct Args {
     /// A model file instead of the scenario's (or the built-in) model.
     #[arg(long = "model", value_name = "FILE")]
     model: Option<PathBuf>,
-    /// Override the scenario's integrator: exact or dopri5.
+    /// Override the scenario's integrator: exact or dopri5. Default: the scenario's (exact).
     #[arg(long, value_parser = super::parse_integrator)]
     integrator: Option<havsim_sim::Integrator>,
     /// Output format on stdout.

@@ -11,10 +11,18 @@ use crate::output::{self, Format, Table};
 /// Virtual ISO 10819-style glove test on the model: TR_M and TR_H at the glove's inner palm
 /// surface and, beyond the standard, at the fingers. A model estimate, not a certification.
 #[derive(clap::Args, Debug)]
+#[command(after_help = "EXAMPLES:
+  havsim glove-test                                # both built-in gloves, exact
+  havsim glove-test --glove my-glove.toml --simulate 30
+  havsim glove-test --format json
+
+Without --glove: both built-in gloves (air-bladder, gel-filled). Without --simulate: the exact
+integral only. More: havsim docs iso")]
 pub struct Args {
     #[command(flatten)]
     models: ModelArgs,
-    /// Also (instead) estimate by simulating this many seconds of each random spectrum.
+    /// Also estimate by simulating this many seconds of each random spectrum. Default: no
+    /// simulation.
     #[arg(long, value_name = "S")]
     simulate: Option<f64>,
     /// Sample rate of the simulation, Hz.

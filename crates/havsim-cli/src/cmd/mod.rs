@@ -1,7 +1,9 @@
 //! One module per subcommand: parse arguments, call the job, format the result.
 
 pub mod batch;
+pub mod docs;
 pub mod exposure;
+pub mod glove;
 pub mod glove_test;
 pub mod model;
 pub mod replay;
@@ -14,11 +16,12 @@ use std::path::PathBuf;
 /// Model and glove selection, shared by every command that builds models.
 #[derive(clap::Args, Debug, Clone)]
 pub struct ModelArgs {
-    /// Glove: `bare`, a built-in glove (`air-bladder`, `gel-filled`) or a glove file (TOML).
-    /// Repeat for several; none means bare and both built-in gloves.
+    /// Glove: `bare`, a built-in glove (`air-bladder`, `gel-filled`) or a glove file (TOML;
+    /// `havsim glove template` prints one). Repeatable. The default is given under EXAMPLES below.
     #[arg(long = "glove", value_name = "NAME|FILE")]
     pub gloves: Vec<String>,
-    /// A model file to use instead of the built-in bent-arm model (see docs/model.md).
+    /// A model file to use instead of the built-in bent-arm model (`havsim model template`
+    /// prints it; `havsim docs model` explains it). Default: the built-in model.
     #[arg(long = "model", value_name = "FILE")]
     pub model_file: Option<PathBuf>,
 }

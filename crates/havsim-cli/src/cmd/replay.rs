@@ -15,6 +15,13 @@ use crate::plot::{Panel, Series, log_log_panels};
 /// Replay a recorded or synthetic signal through the hand-arm model, bare and gloved, and report
 /// ISO 5349 W_h-weighted vibration at the handle, fingers, palm and forearm.
 #[derive(clap::Args, Debug)]
+#[command(after_help = "EXAMPLES:
+  havsim replay signals/grinder.wav --daily-hours 2 --settle 0.5
+  havsim replay logger.csv --units g --glove bare --format csv > grinder.csv
+  havsim replay signals/hammer-drill.wav --glove air-bladder --bands --plot spectra.svg
+
+Without --glove: bare and both built-in gloves (air-bladder, gel-filled). Without --daily-hours:
+no A(8). More: havsim docs signals, havsim docs outputs")]
 pub struct Args {
     /// The signal: a WAV or CSV file of handle acceleration.
     signal: PathBuf,
@@ -25,13 +32,13 @@ pub struct Args {
     /// Sites to evaluate (repeatable). Default: fingers, palm, forearm.
     #[arg(long = "site", value_name = "SITE")]
     sites: Vec<String>,
-    /// Daily exposure with this tool, hours: adds the A(8) at every site.
+    /// Daily exposure with this tool, hours: adds the A(8) at every site. Default: none.
     #[arg(long, value_name = "H")]
     daily_hours: Option<f64>,
     /// Seconds dropped at the start (start-up transient).
     #[arg(long, default_value_t = 0.0, value_name = "S")]
     settle: f64,
-    /// exact (default) or dopri5 (the ode_solvers reference; slow).
+    /// exact or dopri5 (the ode_solvers reference; slow).
     #[arg(long, default_value = "exact", value_parser = parse_integrator)]
     integrator: havsim_sim::Integrator,
     /// Output format.

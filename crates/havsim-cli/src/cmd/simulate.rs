@@ -15,6 +15,11 @@ use crate::cmd::transmissibility::parse_sites;
 /// Write the simulated site acceleration time series (m/s²): float WAV, one channel per series,
 /// or CSV with a time column. The first series is the handle.
 #[derive(clap::Args, Debug)]
+#[command(after_help = "EXAMPLES:
+  havsim simulate signals/grinder.wav -o sites.wav                     # bare hand
+  havsim simulate signals/grinder.wav --glove bare --glove gel-filled -o sites.csv
+
+Without --glove: the bare hand only (give --glove for each glove to add). More: havsim docs simulation")]
 pub struct Args {
     /// The signal: a WAV or CSV file of handle acceleration.
     signal: PathBuf,
@@ -25,7 +30,7 @@ pub struct Args {
     /// Sites to write (repeatable). Default: fingers, palm, forearm.
     #[arg(long = "site", value_name = "SITE")]
     sites: Vec<String>,
-    /// exact (default) or dopri5.
+    /// exact or dopri5 (the ode_solvers reference; slow).
     #[arg(long, default_value = "exact", value_parser = parse_integrator)]
     integrator: havsim_sim::Integrator,
     /// Output file, .wav (32-bit float) or .csv.

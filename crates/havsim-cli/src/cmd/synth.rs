@@ -10,22 +10,29 @@ use havsim_signal::write::write_source;
 /// Generate a synthetic tool signal (32-bit float WAV in m/s², or CSV). The same seed gives
 /// byte-identical output.
 #[derive(clap::Args, Debug)]
+#[command(after_help = "EXAMPLES:
+  havsim synth grinder --rpm 9000 --ahv 4 --duration 60 --fs 20000 -o grinder.wav
+  havsim synth hammer-drill --duration 10 --fs 10000 -o drill.csv
+  havsim synth iso10819-m --duration 30 -o m.wav
+
+More: havsim docs signals")]
 pub struct Args {
     /// drill, hammer-drill, grinder, sander, chainsaw, iso10819-m or iso10819-h.
     profile: String,
-    /// Duration, s.
+    /// Duration, s. Default: 10.
     #[arg(long, value_name = "S")]
     duration: Option<f64>,
-    /// Sample rate, Hz.
+    /// Sample rate, Hz. Default: 20000.
     #[arg(long = "fs", value_name = "HZ")]
     sample_rate_hz: Option<f64>,
-    /// Seed of the random parts.
+    /// Seed of the random parts. Default: 1.
     #[arg(long)]
     seed: Option<u64>,
-    /// Scale the output so its W_h-weighted r.m.s. is A m/s².
+    /// Scale the output so its W_h-weighted r.m.s. is A m/s². Default: the profile's typical
+    /// level.
     #[arg(long, value_name = "A")]
     ahv: Option<f64>,
-    /// Rotation speed, rev/min (grinder: 9000 rpm → a 150 Hz line).
+    /// Rotation speed, rev/min (grinder: 9000 rpm → a 150 Hz line). Default: the profile's.
     #[arg(long, value_name = "R")]
     rpm: Option<f64>,
     /// Other profile parameters, KEY=VALUE (repeatable): blows_per_min, harmonics,

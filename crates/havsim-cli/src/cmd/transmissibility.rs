@@ -13,6 +13,12 @@ use crate::plot::{Panel, Series, log_log_panels};
 
 /// Frequency response of each site to the handle's motion, |T| = a_site / a_handle.
 #[derive(clap::Args, Debug)]
+#[command(after_help = "EXAMPLES:
+  havsim transmissibility --freq 12,145,1250 --site fingers
+  havsim transmissibility --glove bare --glove my-glove.toml --plot fig4.svg
+  havsim transmissibility --format csv > t.csv
+
+Without --glove: bare and both built-in gloves (air-bladder, gel-filled). More: havsim docs model")]
 pub struct Args {
     #[command(flatten)]
     models: ModelArgs,
