@@ -455,3 +455,48 @@ fn regression_glove_file_type_errors_name_no_rust_types() {
     let e = fails(&["model", "--glove", g.to_str().unwrap()]);
     assert!(!e.contains("Raw") && !e.contains("struct"), "{e}");
 }
+
+/// The lines of `[section]` in a Cargo.toml, comments and blank lines left out.
+fn toml_section(text: &str, section: &str) -> Vec<String> {
+    let mut lines = Vec::new();
+    let mut inside = false;
+    for l in text.lines() {
+        let l = l.trim();
+        if l.starts_with('[') {
+            inside = l == section;
+        } else if inside && !l.is_empty() && !l.starts_with('#') {
+            lines.push(l.to_string());
+        }
+    }
+    lines.sort();
+    lines
+}
+
+#[test]
+fn regression_cargo_install_from_the_root_builds_the_cli() {
+    let root_toml = std::fs::read_to_string(root().join("Cargo.toml")).unwrap();
+    let cli_toml = std::fs::read_to_string(root().join("crates/havsim-cli/Cargo.toml")).unwrap();
+    // the root is a package whose one binary is the CLI's main.rs, not built by `cargo test`
+    let bin = toml_section(&root_toml, "[[bin]]");
+    for want in ["name = \"havsim\"", "path = \"crates/havsim-cli/src/main.rs\"", "test = false"] {
+        assert!(bin.iter().any(|l| l == want), "root Cargo.toml [[bin]] lacks {want}: {bin:?}");
+    }
+    assert!(root().join("crates/havsim-cli/src/main.rs").exists());
+    assert_eq!(
+        toml_section(&root_toml, "[dependencies]"),
+        toml_section(&cli_toml, "[dependencies]"),
+        "the root package builds the CLI's main.rs: give it the same [dependencies] as crates/havsim-cli"
+    );
+    // and the README says how to install before it first shows a havsim command
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let install = readme.find("cargo install --path .").expect("README says how to install");
+    // a command: in backticks, or a line of a code block (the prose above them says "havsim ...")
+    let code = readme.find("```").unwrap();
+    let first_use = ["`havsim ", "$ havsim "]
+        .iter()
+        .filter_map(|p| readme.find(p))
+        .chain(readme[code..].find("\nhavsim ").map(|i| i + code))
+        .min()
+        .unwrap();
+    assert!(install < first_use, "README shows a havsim command before saying how to install it");
+}
