@@ -500,3 +500,37 @@ fn regression_cargo_install_from_the_root_builds_the_cli() {
         .unwrap();
     assert!(install < first_use, "README shows a havsim command before saying how to install it");
 }
+
+#[test]
+fn scenario_units_per_tool_reach_the_days_exposure() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("low.wav");
+    ok(&[
+        "synth", "grinder", "--duration", "2", "--fs", "10000", "--ahv", "0.2", "-o",
+        f.to_str().unwrap(),
+    ]);
+    let day = |units: &str| {
+        let scen = scenario(
+            dir.path(),
+            &format!(
+                "[scenario]\nname = \"u\"\ngloves = [\"bare\"]\n[options]\nsites = [\"palm\"]\nsettle_s = 0.5\n\
+                 [[tools]]\nname = \"logger\"\nduration = \"2h\"\nsignal = \"low.wav\"\nunits = \"{units}\"\n"
+            ),
+        );
+        let out = dir.path().join(format!("out-{}", units.replace('/', "")));
+        let o = havsim(&["batch", scen.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap())
+                .unwrap();
+        (v["exposure"]["tools"][0]["a_hv"].as_f64().unwrap(), stderr(&o))
+    };
+    let (a_ms2, warn_ms2) = day("m/s2");
+    let (a_g, warn_g) = day("g");
+    assert!((a_g / a_ms2 - 9.80665).abs() < 1e-6, "{a_g} vs {a_ms2}");
+    assert!(warn_ms2.contains("check the units"), "{warn_ms2}");
+    assert!(!warn_g.contains("check the units"), "{warn_g}");
+    // replay warns the same way
+    let o = havsim(&["replay", f.to_str().unwrap(), "--glove", "bare"]);
+    assert!(stderr(&o).contains("in g would be"), "{}", stderr(&o));
+}

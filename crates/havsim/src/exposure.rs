@@ -184,8 +184,8 @@ pub fn duration_text(h: f64) -> String {
 pub const PLAUSIBLE_AHV: (f64, f64) = (0.3, 50.0);
 
 /// A warning when `a_hv` (read in `units`) is outside [`PLAUSIBLE_AHV`], with what the same
-/// data would give in the other unit.
-pub fn plausibility_warning(tool: &str, a_hv: f64, units: Units) -> Option<String> {
+/// data would give in the other unit; `what` names the tool or file (`tool 'grinder'`).
+pub fn plausibility_warning(what: &str, a_hv: f64, units: Units) -> Option<String> {
     let (lo, hi) = PLAUSIBLE_AHV;
     if (lo..=hi).contains(&a_hv) {
         return None;
@@ -195,7 +195,7 @@ pub fn plausibility_warning(tool: &str, a_hv: f64, units: Units) -> Option<Strin
         Units::StandardGravity => ("in m/s²", a_hv / STANDARD_GRAVITY),
     };
     Some(format!(
-        "tool '{tool}': a_hv {} m/s² is unusually {} for a hand-held power tool (usually {lo}–{hi} m/s²); check the units: the same data {other} would be {} m/s²",
+        "{what}: a_hv {} m/s² is unusually {} for a hand-held power tool (usually {lo}–{hi} m/s²); check the units: the same data {other} would be {} m/s²",
         num(a_hv),
         if a_hv < lo { "low" } else { "high" },
         num(alt)
@@ -288,7 +288,11 @@ fn assess(tools: Vec<Evaluated>, missing: Vec<String>) -> Result<ExposureReport,
                 num(a_hv)
             )));
         }
-        warnings.extend(plausibility_warning(&t.name, a_hv, t.units));
+        warnings.extend(plausibility_warning(
+            &format!("tool '{}'", t.name),
+            a_hv,
+            t.units,
+        ));
         reports.push(ToolReport {
             name: t.name,
             a_hv,
@@ -532,7 +536,7 @@ mod tests {
         );
         let r = day(&["x=60@1h"]);
         assert!(r.warnings[0].contains("unusually high"), "{:?}", r.warnings);
-        let w = plausibility_warning("t", 98.0665, Units::StandardGravity).unwrap();
+        let w = plausibility_warning("tool 't'", 98.0665, Units::StandardGravity).unwrap();
         assert!(w.contains("in m/s² would be 10.0 m/s²"), "{w}");
         assert!(day(&["g=4@2h"]).warnings.is_empty());
         assert!(plausibility_warning("t", 0.3, Units::default()).is_none());

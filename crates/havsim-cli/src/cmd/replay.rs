@@ -74,6 +74,12 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let r = replay(&mut src, &models, &opts)
         .with_context(|| format!("replaying {}", a.signal.display()))?;
     report_warnings(&r.signal.notes, &r.signal.warnings);
+    let units = a.read.read_options()?.units;
+    if let Some(w) =
+        havsim::exposure::plausibility_warning(&a.signal.display().to_string(), r.signal.a_hv, units)
+    {
+        report_warnings(&[], &[w]); // a units mistake is the usual cause
+    }
     if let Some(path) = &a.plot {
         let svg = spectra_plot(
             &r,
