@@ -136,6 +136,14 @@ pub struct SignalSummary {
     pub axis_factor: f64,
     /// How a_hv was obtained, in words.
     pub a_hv_method: String,
+    /// The unit the samples were read in (`m/s²`, `g`, `mm/s²`) and where it came from
+    /// (`header`, `--units`, `default`, `internal`).
+    pub units: String,
+    /// Where [`SignalSummary::units`] came from.
+    pub units_source: String,
+    /// The unit as a type, for checks (plausibility) downstream.
+    #[serde(skip)]
+    pub units_applied: havsim_signal::Units,
     /// How the file was read (which channel and why, ...).
     pub notes: Vec<String>,
     /// Warnings about the signal and the simulation (clipping, DC offset, low sample rate, ...).
@@ -635,6 +643,9 @@ pub fn replay(
         a_hv,
         axis_factor,
         a_hv_method: method,
+        units: info.units.to_string(),
+        units_source: info.units_source.to_string(),
+        units_applied: info.units,
         notes: info.notes.clone(),
         warnings,
     };

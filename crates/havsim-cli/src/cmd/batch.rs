@@ -1,7 +1,7 @@
 //! `havsim batch`.
 
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::Result;
@@ -17,19 +17,27 @@ use crate::plot::{Panel, Series, grouped_bars, log_log_panels};
 /// Evaluate every tool × glove of a scenario in parallel: which glove helps which part of the
 /// hand, by how much, and the day's A(8).
 #[derive(clap::Args, Debug)]
+#[command(after_help = "EXAMPLES:
+  havsim batch scenarios/workshop.toml
+  havsim batch day.toml --out results/monday --jobs 2
+  havsim batch day.toml --format json > day.json
+
+The day's exposure at the handle and its verdict are printed as havsim exposure gives them.
+More: havsim docs scenarios, havsim docs outputs")]
 pub struct Args {
-    /// The scenario file (TOML; see scenarios/README.md).
+    /// The scenario file (TOML; `havsim docs scenarios`).
     scenario: PathBuf,
     /// Worker threads (default: all cores).
     #[arg(long, value_name = "N")]
     jobs: Option<usize>,
-    /// Folder for the results, plots and report.md (default: the scenario's `out`, if any).
+    /// Folder for the results, plots and report.md. Default: the scenario's `out`, else
+    /// results/<scenario name> in the current folder.
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
     /// A model file instead of the scenario's (or the built-in) model.
     #[arg(long = "model", value_name = "FILE")]
     model: Option<PathBuf>,
-    /// Override the scenario's integrator: exact or dopri5.
+    /// Override the scenario's integrator: exact or dopri5. Default: the scenario's (exact).
     #[arg(long, value_parser = super::parse_integrator)]
     integrator: Option<havsim_sim::Integrator>,
     /// Output format on stdout.
@@ -61,7 +69,7 @@ fn pct(c: Option<f64>) -> String {
 /// The per-tool table: tool, glove, site, a_w, change, A(8); `csv`: full precision and empty
 /// cells where the table shows "-".
 fn tool_table(r: &BatchResult, csv: bool) -> Table {
-    let mut t = Table::new(&[
+    let mut columns = vec![
         ("tool", ""),
         ("glove", ""),
         ("site", ""),
@@ -70,7 +78,11 @@ fn tool_table(r: &BatchResult, csv: bool) -> Table {
         ("a8", "m/s2"),
         ("a8_from", ""),
         ("duration_h", "h"),
-    ]);
+    ];
+    if csv {
+        columns.extend(super::AXIS_COLUMNS); // the handle's axes and a_hv
+    }
+    let mut t = Table::new(&columns);
     for tool in &r.tools {
         for row in &tool.results {
             let (a_w, change, a8) = if csv {
@@ -97,6 +109,9 @@ fn tool_table(r: &BatchResult, csv: bool) -> Table {
                 row.detail.a8_from.into(),
                 format!("{}", tool.duration_h),
             ]);
+            if csv && let Some(last) = t.rows.last_mut() {
+                last.extend(super::axis_cells(&tool.signal, row.site == "handle"));
+            }
         }
     }
     t
@@ -208,6 +223,10 @@ fn render(r: &BatchResult, format: Format) -> Result<String> {
                 },
             ));
             out.push_str(&day_table(r, false).render(f));
+            if let Some(e) = &r.exposure {
+                out.push_str(&heading("Daily exposure at the handle (as havsim exposure gives it)"));
+                out.push_str(&super::exposure::render(e, f)?);
+            }
             out.push_str(&heading(
                 "Gloves ranked per tool and site (lowest a_w first)",
             ));
@@ -393,10 +412,12 @@ pub fn run(a: Args) -> Result<ExitCode> {
         }
     };
     // The output folder is checked and locked before the computation, not after it.
-    let mut out_dir = match a.out.clone().or(scenario.out.clone()) {
-        Some(dir) => Some(OutputDir::prepare(&dir)?),
-        None => None,
-    };
+    // Never silently nothing: without --out or the scenario's `out`, results/<scenario name>.
+    let dir = a.out.clone().or(scenario.out.clone()).unwrap_or_else(|| {
+        let name = slug(&scenario.name);
+        Path::new("results").join(if name.is_empty() { "scenario".into() } else { name })
+    });
+    let mut out_dir = Some(OutputDir::prepare(&dir)?);
     let r = run_batch(&scenario, &models, a.jobs, &progress)?;
     if let Some(b) = &bar {
         b.finish_and_clear();
@@ -405,6 +426,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
         for w in &tool.signal.warnings {
             eprintln!("havsim: warning: {}: {w}", tool.tool);
         }
+    }
+    if let Some(e) = &r.exposure {
+        super::report_warnings(&[], &e.warnings);
     }
     for f in &r.failures {
         eprintln!(

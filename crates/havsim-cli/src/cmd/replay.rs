@@ -15,6 +15,13 @@ use crate::plot::{Panel, Series, log_log_panels};
 /// Replay a recorded or synthetic signal through the hand-arm model, bare and gloved, and report
 /// ISO 5349 W_h-weighted vibration at the handle, fingers, palm and forearm.
 #[derive(clap::Args, Debug)]
+#[command(after_help = "EXAMPLES:
+  havsim replay signals/grinder.wav --daily-hours 2 --settle 0.5
+  havsim replay logger.csv --units g --glove bare --format csv > grinder.csv
+  havsim replay signals/hammer-drill.wav --glove air-bladder --bands --plot spectra.svg
+
+Without --glove: bare and both built-in gloves (air-bladder, gel-filled). Without --daily-hours:
+no A(8). More: havsim docs signals, havsim docs outputs")]
 pub struct Args {
     /// The signal: a WAV or CSV file of handle acceleration.
     signal: PathBuf,
@@ -25,13 +32,13 @@ pub struct Args {
     /// Sites to evaluate (repeatable). Default: fingers, palm, forearm.
     #[arg(long = "site", value_name = "SITE")]
     sites: Vec<String>,
-    /// Daily exposure with this tool, hours: adds the A(8) at every site.
+    /// Daily exposure with this tool, hours: adds the A(8) at every site. Default: none.
     #[arg(long, value_name = "H")]
     daily_hours: Option<f64>,
     /// Seconds dropped at the start (start-up transient).
     #[arg(long, default_value_t = 0.0, value_name = "S")]
     settle: f64,
-    /// exact (default) or dopri5 (the ode_solvers reference; slow).
+    /// exact or dopri5 (the ode_solvers reference; slow).
     #[arg(long, default_value = "exact", value_parser = parse_integrator)]
     integrator: havsim_sim::Integrator,
     /// Output format.
@@ -70,6 +77,12 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let r = replay(&mut src, &models, &opts)
         .with_context(|| format!("replaying {}", a.signal.display()))?;
     report_warnings(&r.signal.notes, &r.signal.warnings);
+    let units = r.signal.units_applied;
+    if let Some(w) =
+        havsim::exposure::plausibility_warning(&a.signal.display().to_string(), r.signal.a_hv, units)
+    {
+        report_warnings(&[], &[w]); // a units mistake is the usual cause
+    }
     if let Some(path) = &a.plot {
         let svg = spectra_plot(
             &r,
@@ -151,7 +164,8 @@ pub fn render(r: &ReplayResult, format: Format) -> Result<String> {
     if format == Format::Json {
         return output::json(r);
     }
-    let mut t = Table::new(&[
+    let csv = format == Format::Csv;
+    let mut columns = vec![
         ("glove", ""),
         ("site", ""),
         ("a_w_rms", "m/s2"),
@@ -162,8 +176,11 @@ pub fn render(r: &ReplayResult, format: Format) -> Result<String> {
         ("change_vs_bare", "%"),
         ("a8", "m/s2"),
         ("a8_from", ""),
-    ]);
-    let csv = format == Format::Csv;
+    ];
+    if csv {
+        columns.extend(super::AXIS_COLUMNS);
+    }
+    let mut t = Table::new(&columns);
     // CSV: full precision, empty cells for undefined values; table: rounded, "-".
     let num = |x: f64, digits: usize| {
         if csv {
@@ -216,6 +233,11 @@ pub fn render(r: &ReplayResult, format: Format) -> Result<String> {
                 String::new()
             },
         ]);
+        if csv
+            && let Some(last) = t.rows.last_mut()
+        {
+            last.extend(super::axis_cells(&r.signal, row.site == "handle"));
+        }
     }
     if format == Format::Csv {
         return Ok(t.render_csv());
@@ -230,6 +252,9 @@ pub fn render(r: &ReplayResult, format: Format) -> Result<String> {
         sig(s.a_hv, 4),
         s.a_hv_method
     );
+    if let Some(axes) = super::axes_text(s) {
+        out.push_str(&format!("handle axes: {axes}\n"));
+    }
     if let Some(h) = r.daily_hours {
         out.push_str(&format!(
             "daily exposure {h} h: A(8) = {} m/s2 at the handle (compliance value)\n",
