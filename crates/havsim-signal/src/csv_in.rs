@@ -88,6 +88,15 @@ enum Decimal {
     Comma,
 }
 
+/// Number parsing state: the decimal separator, settled on the first number that has one.
+struct Cells {
+    decimal: Decimal,
+    /// The decimal comma was recognised from the data (for the note).
+    comma_detected: bool,
+    /// Scratch for a number with a decimal comma, allocated once.
+    num: String,
+}
+
 /// A CSV recording read row by row with a fixed buffer.
 pub struct CsvSource {
     path: PathBuf,
@@ -102,11 +111,7 @@ pub struct CsvSource {
     chan_cols: Vec<usize>,
     headers: Vec<String>,
     gain: f64,
-    decimal: Decimal,
-    /// The decimal comma was recognised from the data (for the note).
-    comma_detected: bool,
-    /// Scratch for a number with a decimal comma, allocated once.
-    num: String,
+    cells: Cells,
     /// Rows read ahead: (line, time, values...) flattened with stride 3 + channels.
     ahead: Vec<f64>,
     ahead_pos: usize,
@@ -152,6 +157,14 @@ fn split_unit(name: &str) -> (&str, Option<&str>) {
         return (n[..i].trim(), Some(unit.trim()));
     }
     (n, None)
+}
+
+/// A header cell in UTF-8, or else Latin-1 (Windows exports: `m/s²`, `µs` as single bytes).
+fn decode_header(b: &[u8]) -> String {
+    match std::str::from_utf8(b) {
+        Ok(s) => s.to_string(),
+        Err(_) => b.iter().map(|&c| c as char).collect(),
+    }
 }
 
 /// Names of a time column, lower case, in a few languages.
@@ -327,7 +340,7 @@ impl CsvSource {
                 }
                 continue;
             }
-            header_line = Some(t.to_string());
+            header_line = Some((t.to_string(), bytes.to_vec()));
             break;
         }
         if line_no == 0 {
@@ -336,7 +349,7 @@ impl CsvSource {
                 what: "0 bytes".into(),
             });
         }
-        let Some(header_line) = header_line else {
+        let Some((header_line, header_raw)) = header_line else {
             return Err(SignalError::Empty {
                 path: path.into(),
                 what: "no header row (only comments or blank lines)".into(),
@@ -361,12 +374,12 @@ impl CsvSource {
                 .delimiter(delim)
                 .has_headers(false)
                 .flexible(true)
-                .from_reader(header_line.as_bytes());
+                .from_reader(&header_raw[..]);
             let mut rec = csv::ByteRecord::new();
             match hr.read_byte_record(&mut rec) {
                 Ok(_) => rec
                     .iter()
-                    .map(|s| excerpt(String::from_utf8_lossy(s).trim()))
+                    .map(|s| excerpt(decode_header(s).trim()))
                     .collect(),
                 Err(e) => return Err(csv_err(path, header_no - 1, None, e)),
             }
@@ -592,9 +605,11 @@ impl CsvSource {
             chan_cols,
             headers,
             gain,
-            decimal,
-            comma_detected: false,
-            num: String::new(),
+            cells: Cells {
+                decimal,
+                comma_detected: false,
+                num: String::new(),
+            },
             ahead: Vec::new(),
             ahead_pos: 0,
             period_s: 0.0,
@@ -629,7 +644,7 @@ impl CsvSource {
                 what: "a header but no data rows".into(),
             });
         }
-        if src.comma_detected {
+        if src.cells.comma_detected {
             notes.push("decimal comma recognised in the numbers".into());
         }
 
@@ -805,109 +820,21 @@ impl CsvSource {
                 ),
             });
         }
-        let record = std::mem::take(&mut self.record);
-        let res = self.parse_row(&record, line, row);
-        self.record = record;
-        res?;
-        Ok(true)
-    }
-
-    fn parse_row(
-        &mut self,
-        record: &csv::ByteRecord,
-        line: u64,
-        row: &mut [f64],
-    ) -> Result<(), SignalError> {
+        let at = Cell {
+            path: &self.path,
+            headers: &self.headers,
+            line,
+        };
         if let Some((ti, factor)) = self.time_col {
-            let (t, q) = self.parse_cell(line, ti, &record[ti], true)?;
+            let (t, q) = self.cells.parse(&at, ti, &self.record[ti], true)?;
             row[1] = t * factor;
             row[2] = q * factor;
         }
-        for k in 0..self.chan_cols.len() {
-            let ci = self.chan_cols[k];
-            let (v, _) = self.parse_cell(line, ci, &record[ci], false)?;
+        for (k, &ci) in self.chan_cols.iter().enumerate() {
+            let (v, _) = self.cells.parse(&at, ci, &self.record[ci], false)?;
             row[3 + k] = v * self.gain;
         }
-        Ok(())
-    }
-
-    /// A number and its printed resolution. Settles the decimal separator on the first number
-    /// that has one, and refuses a file that mixes them.
-    fn parse_cell(
-        &mut self,
-        line: u64,
-        col: usize,
-        text: &[u8],
-        is_time: bool,
-    ) -> Result<(f64, f64), SignalError> {
-        let bad = |hint: String| SignalError::NotANumber {
-            path: self.path.clone(),
-            line,
-            column: self.headers[col].clone(),
-            text: excerpt(&String::from_utf8_lossy(text)),
-            hint,
-        };
-        let plain = || {
-            if is_time {
-                "every cell of the time column must be a number (seconds, or the unit in its header / --time-unit), not a date or clock time; choose another column with --time-col, or drop it and pass --fs".to_string()
-            } else {
-                "every cell of the acceleration columns must be a decimal number".to_string()
-            }
-        };
-        let Ok(s) = std::str::from_utf8(text) else {
-            return Err(bad(plain()));
-        };
-        let s = s.trim();
-        let comma = s.contains(',');
-        let point = s.contains('.');
-        if comma && point {
-            return Err(bad(
-                "it has both '.' and ',' (a thousands separator?): export the numbers without thousands separators".into(),
-            ));
-        }
-        let s = if comma {
-            match self.decimal {
-                Decimal::Point => {
-                    return Err(bad(
-                        "a decimal comma, but this file's numbers use '.' (the delimiter is ',', or earlier numbers had a '.'): export the file with one decimal separator, or pass --decimal-comma if all numbers use ','".into(),
-                    ));
-                }
-                Decimal::Unknown => {
-                    self.decimal = Decimal::Comma;
-                    self.comma_detected = true;
-                }
-                Decimal::Comma => {}
-            }
-            self.num.clear();
-            self.num.extend(s.chars().map(|c| if c == ',' { '.' } else { c }));
-            self.num.as_str()
-        } else {
-            if point {
-                match self.decimal {
-                    Decimal::Comma => {
-                        return Err(bad(
-                            "the file uses a decimal comma but this number has a '.': export the file with one decimal separator".into(),
-                        ));
-                    }
-                    Decimal::Unknown => self.decimal = Decimal::Point,
-                    Decimal::Point => {}
-                }
-            }
-            s
-        };
-        let v: f64 = match s.parse() {
-            Ok(v) => v,
-            Err(_) => return Err(bad(plain())),
-        };
-        if !v.is_finite() {
-            return Err(SignalError::NonFinite {
-                path: self.path.clone(),
-                location: format!("line {line}, column \"{}\"", self.headers[col]),
-                value: v,
-            });
-        }
-        let q = if is_time { quantum(s.as_bytes()) } else { 0.0 };
-        Ok((v, q))
+        Ok(true)
     }
 
     /// Over the whole file, the time column and a stated rate must still agree (the rows read
@@ -966,6 +893,96 @@ impl CsvSource {
             })
             .min_by(|x, y| x.1.total_cmp(&y.1))
     }
+}
+
+/// Where a cell is, for messages.
+struct Cell<'a> {
+    path: &'a Path,
+    headers: &'a [String],
+    line: u64,
+}
+
+impl Cells {
+    /// A number and its printed resolution. Settles the decimal separator on the first number
+    /// that has one, and refuses a file that mixes them.
+    fn parse(
+        &mut self,
+        at: &Cell,
+        col: usize,
+        text: &[u8],
+        is_time: bool,
+    ) -> Result<(f64, f64), SignalError> {
+        let line = at.line;
+        let bad = |hint: String| SignalError::NotANumber {
+            path: at.path.into(),
+            line,
+            column: at.headers[col].clone(),
+            text: excerpt(&String::from_utf8_lossy(text)),
+            hint,
+        };
+        let plain = || {
+            if is_time {
+                "every cell of the time column must be a number (seconds, or the unit in its header / --time-unit), not a date or clock time; choose another column with --time-col, or drop it and pass --fs".to_string()
+            } else {
+                "every cell of the acceleration columns must be a decimal number".to_string()
+            }
+        };
+        let Ok(s) = std::str::from_utf8(text) else {
+            return Err(bad(plain()));
+        };
+        let s = s.trim();
+        let comma = s.contains(',');
+        let point = s.contains('.');
+        if comma && point {
+            return Err(bad(
+                "it has both '.' and ',' (a thousands separator?): export the numbers without thousands separators".into(),
+            ));
+        }
+        let s = if comma {
+            match self.decimal {
+                Decimal::Point => {
+                    return Err(bad(
+                        "a decimal comma, but this file's numbers use '.' (the delimiter is ',', or earlier numbers had a '.'): export the file with one decimal separator, or pass --decimal-comma if all numbers use ','".into(),
+                    ));
+                }
+                Decimal::Unknown => {
+                    self.decimal = Decimal::Comma;
+                    self.comma_detected = true;
+                }
+                Decimal::Comma => {}
+            }
+            self.num.clear();
+            self.num.extend(s.chars().map(|c| if c == ',' { '.' } else { c }));
+            self.num.as_str()
+        } else {
+            if point {
+                match self.decimal {
+                    Decimal::Comma => {
+                        return Err(bad(
+                            "the file uses a decimal comma but this number has a '.': export the file with one decimal separator".into(),
+                        ));
+                    }
+                    Decimal::Unknown => self.decimal = Decimal::Point,
+                    Decimal::Point => {}
+                }
+            }
+            s
+        };
+        let v: f64 = match s.parse() {
+            Ok(v) => v,
+            Err(_) => return Err(bad(plain())),
+        };
+        if !v.is_finite() {
+            return Err(SignalError::NonFinite {
+                path: at.path.into(),
+                location: format!("line {line}, column \"{}\"", at.headers[col]),
+                value: v,
+            });
+        }
+        let q = if is_time { quantum(s.as_bytes()) } else { 0.0 };
+        Ok((v, q))
+    }
+
 }
 
 /// What to suggest when the rate is out of range: a time column in the wrong unit is the
@@ -1589,6 +1606,18 @@ mod tests {
             .err()
             .unwrap();
         assert!(e.to_string().contains("--time-col"), "{e}");
+    }
+
+    #[test]
+    fn latin1_header_units_are_read() {
+        let mut b = b"Zeit [\xb5s];Z [m/s\xb2]\n0;1\n100;2\n".to_vec();
+        b.extend_from_slice(b"200;3\n");
+        let d = tempfile::tempdir().unwrap();
+        let p = file(d.path(), "l1.csv", b);
+        let sig = read_file(&p, &ReadOptions::default()).unwrap();
+        assert_eq!(sig.info.sample_rate_hz, 10_000.0);
+        assert_eq!(sig.info.units_source, crate::UnitsSource::Header);
+        assert_eq!(sig.info.channel_names, vec!["Z [m/s²]"]);
     }
 }
 

@@ -193,6 +193,20 @@ impl WavSource {
             }
         };
         let fs = fmt.sample_rate as f64;
+        let mut notes = Vec::new();
+        if let Some(given) = opts.sample_rate_hz {
+            // A WAV carries its rate; a different --fs would otherwise be ignored unnoticed.
+            if ((given - fs) / fs).abs() > crate::csv_in::RATE_AGREEMENT {
+                return Err(SignalError::InvalidOption {
+                    name: "sample rate".into(),
+                    value: format!("{given} Hz (--fs, `sample_rate_hz` in a scenario)"),
+                    expected: format!(
+                        "the {fs} Hz of the WAV header of {name}: a WAV file carries its rate, leave out --fs"
+                    ),
+                });
+            }
+            notes.push(format!("--fs {given} Hz agrees with the WAV header"));
+        }
         let mut warnings: Vec<SignalWarning> = Vec::new();
         warnings.extend(check_sample_rate(&name, fs)?);
         let total_frames = data_len as u64 / fmt.block_align as u64;
@@ -203,7 +217,6 @@ impl WavSource {
             });
         }
 
-        let mut notes = Vec::new();
         let (units, units_source) = match opts.units {
             Some(u) => (u, UnitsSource::Options),
             None => (Units::MetresPerSecondSquared, UnitsSource::Default),
@@ -879,5 +892,19 @@ mod tests {
             "{:?}",
             s.info().warnings
         );
+    }
+
+    #[test]
+    fn regression_fs_contradicting_the_wav_header_is_an_error() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("f.wav");
+        wav_f32(&p, 1, 20_000, &[0.0; 10]);
+        let o = |fs: f64| ReadOptions {
+            sample_rate_hz: Some(fs),
+            ..ReadOptions::default()
+        };
+        let e = open(&p, &o(10_000.0)).err().unwrap();
+        assert!(e.to_string().contains("20000 Hz of the WAV header"), "{e}");
+        assert_eq!(open(&p, &o(20_000.0)).unwrap().info().sample_rate_hz, 20_000.0);
     }
 }
