@@ -17,14 +17,22 @@ fn text(b: &[u8]) -> String {
 
 fn ok(args: &[&str]) -> Output {
     let o = havsim(args);
-    assert!(o.status.success(), "havsim {args:?} failed: {}", text(&o.stderr));
+    assert!(
+        o.status.success(),
+        "havsim {args:?} failed: {}",
+        text(&o.stderr)
+    );
     o
 }
 
 fn fails(args: &[&str]) -> String {
     let o = havsim(args);
     assert!(!o.status.success(), "havsim {args:?} should fail");
-    assert!(o.stdout.is_empty(), "a failed run printed results: {}", text(&o.stdout));
+    assert!(
+        o.stdout.is_empty(),
+        "a failed run printed results: {}",
+        text(&o.stdout)
+    );
     let e = text(&o.stderr);
     assert!(!e.contains("panicked"), "{e}");
     e
@@ -32,7 +40,16 @@ fn fails(args: &[&str]) -> String {
 
 fn synth(dir: &Path, name: &str) -> String {
     let p = dir.join(name).display().to_string();
-    ok(&["synth", "grinder", "--duration", "3", "--fs", "20000", "-o", &p]);
+    ok(&[
+        "synth",
+        "grinder",
+        "--duration",
+        "3",
+        "--fs",
+        "20000",
+        "-o",
+        &p,
+    ]);
     p
 }
 
@@ -53,7 +70,10 @@ fn regression_rate_contradicts_time_column() {
         let mut args = base.to_vec();
         args.extend(["--fs", fs]);
         let e = fails(&args);
-        assert!(e.contains(&format!("{fs} Hz")) && e.contains("20000"), "{e}");
+        assert!(
+            e.contains(&format!("{fs} Hz")) && e.contains("20000"),
+            "{e}"
+        );
     }
     // The same with a contradicting comment.
     let body = std::fs::read_to_string(&csv).unwrap();
@@ -69,7 +89,14 @@ fn regression_wav_through_a_pipe_and_csv_on_stdin() {
     let d = tempfile::tempdir().unwrap();
     let wav = synth(d.path(), "g.wav");
     let csv = synth(d.path(), "g.csv");
-    let want = a8(&ok(&["replay", &wav, "--glove", "bare", "--daily-hours", "8"]));
+    let want = a8(&ok(&[
+        "replay",
+        &wav,
+        "--glove",
+        "bare",
+        "--daily-hours",
+        "8",
+    ]));
     // bash process substitution: a pipe, opened once.
     if Command::new("bash").arg("-c").arg("true").status().is_ok() {
         let o = Command::new("bash")
@@ -108,7 +135,11 @@ fn regression_seconds_under_time_ms_is_an_error_with_a_hint() {
     let p = d.path().join("ms.csv");
     let mut s = String::from("time_ms,z\n");
     for i in 0..2000 {
-        s.push_str(&format!("{},{}\n", i as f64 / 20_000.0, (i % 9) as f64 - 4.0));
+        s.push_str(&format!(
+            "{},{}\n",
+            i as f64 / 20_000.0,
+            (i % 9) as f64 - 4.0
+        ));
     }
     std::fs::write(&p, &s).unwrap();
     let p = p.to_str().unwrap();
@@ -143,10 +174,26 @@ fn logger_csv_options_and_units_are_reported() {
     let q = d.path().join("q.csv");
     let mut s = String::from("z,when\n");
     for i in 0..4000 {
-        s.push_str(&format!("\"{}\",\"{}\"\n", (i % 5), format!("{:.5}", i as f64 / 10_000.0).replace('.', ",")));
+        s.push_str(&format!(
+            "\"{}\",\"{}\"\n",
+            (i % 5),
+            format!("{:.5}", i as f64 / 10_000.0).replace('.', ",")
+        ));
     }
     std::fs::write(&q, &s).unwrap();
     let q = q.to_str().unwrap();
-    let o = ok(&["replay", q, "--glove", "bare", "--time-col", "2", "--decimal-comma"]);
-    assert!(text(&o.stderr).contains("10000 Hz from the time column"), "{}", text(&o.stderr));
+    let o = ok(&[
+        "replay",
+        q,
+        "--glove",
+        "bare",
+        "--time-col",
+        "2",
+        "--decimal-comma",
+    ]);
+    assert!(
+        text(&o.stderr).contains("10000 Hz from the time column"),
+        "{}",
+        text(&o.stderr)
+    );
 }

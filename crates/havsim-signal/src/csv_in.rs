@@ -169,8 +169,22 @@ fn decode_header(b: &[u8]) -> String {
 
 /// Names of a time column, lower case, in a few languages.
 const TIME_NAMES: &[&str] = &[
-    "time", "t", "zeit", "temps", "tiempo", "tempo", "timestamp", "time stamp", "zeitstempel",
-    "tid", "czas", "tijd", "aika", "elapsed time", "relative time", "rel. time",
+    "time",
+    "t",
+    "zeit",
+    "temps",
+    "tiempo",
+    "tempo",
+    "timestamp",
+    "time stamp",
+    "zeitstempel",
+    "tid",
+    "czas",
+    "tijd",
+    "aika",
+    "elapsed time",
+    "relative time",
+    "rel. time",
 ];
 
 /// Whether a header names a time column, and its unit when the header says one:
@@ -180,7 +194,9 @@ fn time_header(name: &str) -> Option<Result<Option<TimeUnit>, String>> {
     let base = base.to_lowercase();
     let from_bracket = |u: Option<&str>| match u {
         None => Ok(None),
-        Some(u) => TimeUnit::parse_unit(u).map(Some).ok_or_else(|| u.to_string()),
+        Some(u) => TimeUnit::parse_unit(u)
+            .map(Some)
+            .ok_or_else(|| u.to_string()),
     };
     if TIME_NAMES.contains(&base.as_str()) {
         return Some(from_bracket(unit));
@@ -316,10 +332,7 @@ impl CsvSource {
         let mut header_line = None;
         let mut line_no = 0u64;
         let mut raw = Vec::new();
-        loop {
-            let Some(complete) = read_line_bounded(&mut br, &mut raw).map_err(ioe)? else {
-                break;
-            };
+        while let Some(complete) = read_line_bounded(&mut br, &mut raw).map_err(ioe)? {
             line_no += 1;
             if !complete {
                 return Err(line_too_long(path, line_no));
@@ -414,7 +427,9 @@ impl CsvSource {
             Some(w) => {
                 let i = headers
                     .iter()
-                    .position(|h| h.eq_ignore_ascii_case(w) || split_unit(h).0.eq_ignore_ascii_case(w))
+                    .position(|h| {
+                        h.eq_ignore_ascii_case(w) || split_unit(h).0.eq_ignore_ascii_case(w)
+                    })
                     .or_else(|| {
                         w.parse::<usize>()
                             .ok()
@@ -548,7 +563,10 @@ impl CsvSource {
                 (ou, UnitsSource::Options)
             }
             (None, None) => {
-                notes.push("acceleration unit m/s² (the default: no unit in the header, no --units)".into());
+                notes.push(
+                    "acceleration unit m/s² (the default: no unit in the header, no --units)"
+                        .into(),
+                );
                 (Units::MetresPerSecondSquared, UnitsSource::Default)
             }
         };
@@ -675,7 +693,11 @@ impl CsvSource {
             src.first_time = Some(a);
             src.first_row = Some((0, src.ahead[1], src.ahead[2]));
             for r in 0..rows {
-                src.note_time(r as u64, src.ahead[r * stride + 1], src.ahead[r * stride + 2]);
+                src.note_time(
+                    r as u64,
+                    src.ahead[r * stride + 1],
+                    src.ahead[r * stride + 2],
+                );
             }
         }
         let from_time = match src.fit_rate() {
@@ -952,7 +974,8 @@ impl Cells {
                 Decimal::Comma => {}
             }
             self.num.clear();
-            self.num.extend(s.chars().map(|c| if c == ',' { '.' } else { c }));
+            self.num
+                .extend(s.chars().map(|c| if c == ',' { '.' } else { c }));
             self.num.as_str()
         } else {
             if point {
@@ -982,7 +1005,6 @@ impl Cells {
         let q = if is_time { quantum(s.as_bytes()) } else { 0.0 };
         Ok((v, q))
     }
-
 }
 
 /// What to suggest when the rate is out of range: a time column in the wrong unit is the
@@ -990,29 +1012,46 @@ impl Cells {
 fn rate_hints(from_time: bool, unit: Option<TimeUnit>, fs: f64) -> (String, String) {
     let plausible = |f: f64| (2500.0..=1e6).contains(&f);
     let mut low = "record again at a higher rate".to_string();
-    let mut high =
-        "check the rate: --fs and `# sample_rate_hz` are in Hz".to_string();
+    let mut high = "check the rate: --fs and `# sample_rate_hz` are in Hz".to_string();
     if from_time {
         match unit {
             Some(TimeUnit::Seconds) => {
                 if plausible(fs * 1e3) {
-                    low = format!("is the time column in ms? try --time-unit ms (that gives {} Hz)", fs * 1e3);
+                    low = format!(
+                        "is the time column in ms? try --time-unit ms (that gives {} Hz)",
+                        fs * 1e3
+                    );
                 } else if plausible(fs * 1e6) {
-                    low = format!("is the time column in us? try --time-unit us (that gives {} Hz)", fs * 1e6);
+                    low = format!(
+                        "is the time column in us? try --time-unit us (that gives {} Hz)",
+                        fs * 1e6
+                    );
                 }
             }
             Some(TimeUnit::Milliseconds) => {
                 if plausible(fs / 1e3) {
-                    high = format!("is the time column in seconds though headed in ms (e.g. time_ms)? try --time-unit s (that gives {} Hz)", fs / 1e3);
+                    high = format!(
+                        "is the time column in seconds though headed in ms (e.g. time_ms)? try --time-unit s (that gives {} Hz)",
+                        fs / 1e3
+                    );
                 } else if plausible(fs * 1e3) {
-                    low = format!("is the time column in us? try --time-unit us (that gives {} Hz)", fs * 1e3);
+                    low = format!(
+                        "is the time column in us? try --time-unit us (that gives {} Hz)",
+                        fs * 1e3
+                    );
                 }
             }
             Some(TimeUnit::Microseconds) => {
                 if plausible(fs / 1e6) {
-                    high = format!("is the time column in seconds though headed in us? try --time-unit s (that gives {} Hz)", fs / 1e6);
+                    high = format!(
+                        "is the time column in seconds though headed in us? try --time-unit s (that gives {} Hz)",
+                        fs / 1e6
+                    );
                 } else if plausible(fs / 1e3) {
-                    high = format!("is the time column in ms though headed in us? try --time-unit ms (that gives {} Hz)", fs / 1e3);
+                    high = format!(
+                        "is the time column in ms though headed in us? try --time-unit ms (that gives {} Hz)",
+                        fs / 1e3
+                    );
                 }
             }
             None => {}
@@ -1358,7 +1397,13 @@ mod tests {
             let text = shortest(20_000.0, rows, "");
             let e = rd_opts(&text, &fs(10_000.0)).err().unwrap();
             assert!(
-                matches!(e, SignalError::RateContradiction { stated_hz: 10_000.0, .. }),
+                matches!(
+                    e,
+                    SignalError::RateContradiction {
+                        stated_hz: 10_000.0,
+                        ..
+                    }
+                ),
                 "{rows}: {e}"
             );
             let m = e.to_string();
@@ -1371,7 +1416,9 @@ mod tests {
             let sig = rd_opts(&shortest(20_000.0, rows, ""), &fs(20_010.0)).unwrap();
             assert_eq!(sig.info.sample_rate_hz, 20_010.0);
         }
-        let e = rd_opts(&shortest(20_000.0, 3000, ""), &fs(20_030.0)).err().unwrap();
+        let e = rd_opts(&shortest(20_000.0, 3000, ""), &fs(20_030.0))
+            .err()
+            .unwrap();
         assert!(matches!(e, SignalError::RateContradiction { .. }), "{e}");
     }
 
@@ -1389,10 +1436,7 @@ mod tests {
         let p = file(d.path(), "drift.csv", &s);
         let mut src = open(&p, &fs(10_000.0)).unwrap();
         let e = crate::read_all(&mut src).err().unwrap();
-        assert!(
-            matches!(e, SignalError::RateContradiction { .. }),
-            "{e}"
-        );
+        assert!(matches!(e, SignalError::RateContradiction { .. }), "{e}");
         assert!(e.to_string().contains("all 20000 rows"), "{e}");
     }
 
@@ -1441,7 +1485,10 @@ mod tests {
         let e = rd(&s).err().unwrap();
         let m = e.to_string();
         assert!(matches!(e, SignalError::SampleRateTooLow { .. }), "{m}");
-        assert!(m.contains("10 Hz") && m.contains("try --time-unit ms"), "{m}");
+        assert!(
+            m.contains("10 Hz") && m.contains("try --time-unit ms"),
+            "{m}"
+        );
         let o = ReadOptions {
             time_unit: Some(crate::TimeUnit::Milliseconds),
             ..ReadOptions::default()
@@ -1493,9 +1540,14 @@ mod tests {
         let e = rd_opts(passwd, &fs(10_000.0)).err().unwrap();
         let m = e.to_string();
         assert!(matches!(e, SignalError::NotANumber { .. }), "{m}");
-        assert!(!m.contains("nologin-with-a-long-tail-of-text-that-goes-on"), "{m}");
+        assert!(
+            !m.contains("nologin-with-a-long-tail-of-text-that-goes-on"),
+            "{m}"
+        );
         assert!(!m.contains('\x1b'), "{m}");
-        let SignalError::NotANumber { text, .. } = e else { unreachable!() };
+        let SignalError::NotANumber { text, .. } = e else {
+            unreachable!()
+        };
         assert!(text.chars().count() <= crate::EXCERPT_CHARS + 1, "{text}");
         // A long header line is shortened in the channel name too.
         let long = format!("{}\n1\n", "h".repeat(500));
@@ -1523,7 +1575,12 @@ mod tests {
         }
         let sig = rd("time_s,z\n0,2\n0.0001,4\n").unwrap();
         assert_eq!(sig.info.units_source, crate::UnitsSource::Default);
-        assert!(sig.info.notes.iter().any(|n| n.contains("m/s² (the default")));
+        assert!(
+            sig.info
+                .notes
+                .iter()
+                .any(|n| n.contains("m/s² (the default"))
+        );
         let g_opt = ReadOptions {
             units: Some(Units::StandardGravity),
             ..ReadOptions::default()
@@ -1533,12 +1590,16 @@ mod tests {
         assert_eq!(sig.data, vec![2.0 * g, 4.0 * g]);
         // Agreeing header and option: fine; contradicting: an error naming both.
         assert!(rd_opts("time_s,z [g]\n0,2\n0.0001,4\n", &g_opt).is_ok());
-        let e = rd_opts("time_s,z [m/s²]\n0,2\n0.0001,4\n", &g_opt).err().unwrap();
+        let e = rd_opts("time_s,z [m/s²]\n0,2\n0.0001,4\n", &g_opt)
+            .err()
+            .unwrap();
         let m = e.to_string();
         assert!(matches!(e, SignalError::UnitsContradiction { .. }), "{m}");
         assert!(m.contains("m/s²") && m.contains(" g"), "{m}");
         // Axes in different units.
-        let e = rd("t,x [g],y [m/s2],z [g]\n0,1,1,1\n0.0001,1,1,1\n").err().unwrap();
+        let e = rd("t,x [g],y [m/s2],z [g]\n0,1,1,1\n0.0001,1,1,1\n")
+            .err()
+            .unwrap();
         assert!(e.to_string().contains("different units"), "{e}");
         // Time units in headers.
         for (head, step) in [
@@ -1571,7 +1632,11 @@ mod tests {
         assert_eq!(sig.info.axes, Some([0, 1, 2]));
         assert_eq!(sig.channel(1)[3], -0.25);
         assert_eq!(sig.channel(2)[0], 1.5);
-        assert!(sig.info.notes.iter().any(|n| n.contains("decimal comma")), "{:?}", sig.info.notes);
+        assert!(
+            sig.info.notes.iter().any(|n| n.contains("decimal comma")),
+            "{:?}",
+            sig.info.notes
+        );
         // Tabs, ms time, "Accel X" axes, values in g.
         let mut s = String::from("Time (ms)\tAccel X [g]\tAccel Y [g]\tAccel Z [g]\n");
         for i in 0..50 {
@@ -1582,7 +1647,11 @@ mod tests {
         assert_eq!(sig.info.axes, Some([0, 1, 2]));
         assert_eq!(sig.channel(0)[0], 0.5 * 9.80665);
         // French, Spanish, "Timestamp", a_x names.
-        for head in ["Temps (s);a_x [m/s²];a_y [m/s²];a_z [m/s²]", "Tiempo;ax;ay;az", "Timestamp;acc_x;acc_y;acc_z"] {
+        for head in [
+            "Temps (s);a_x [m/s²];a_y [m/s²];a_z [m/s²]",
+            "Tiempo;ax;ay;az",
+            "Timestamp;acc_x;acc_y;acc_z",
+        ] {
             let text = format!("{head}\n0;1;2;3\n0,0001;1;2;3\n0,0002;1;2;3\n");
             let sig = rd(&text).unwrap();
             assert_eq!(sig.info.sample_rate_hz, 10_000.0, "{head}");
@@ -1602,9 +1671,15 @@ mod tests {
         assert!(e.to_string().contains("--decimal-comma"), "{e}");
         let e = rd("t;z\n0,0000;1\n0,0001;1.500,5\n").err().unwrap();
         assert!(e.to_string().contains("thousands"), "{e}");
-        let e = rd_opts("z\n1\n", &ReadOptions { time_column: Some("when".into()), ..fs(10_000.0) })
-            .err()
-            .unwrap();
+        let e = rd_opts(
+            "z\n1\n",
+            &ReadOptions {
+                time_column: Some("when".into()),
+                ..fs(10_000.0)
+            },
+        )
+        .err()
+        .unwrap();
         assert!(e.to_string().contains("--time-col"), "{e}");
     }
 
@@ -1620,4 +1695,3 @@ mod tests {
         assert_eq!(sig.info.channel_names, vec!["Z [m/s²]"]);
     }
 }
-

@@ -456,8 +456,14 @@ fn utf16(head: &[u8]) -> Option<&'static str> {
     let pairs = head.len() / 2;
     if pairs >= 4 {
         let ascii = |b: u8| b == b'\n' || b == b'\r' || b == b'\t' || (0x20..0x7f).contains(&b);
-        let le = head.chunks_exact(2).filter(|p| ascii(p[0]) && p[1] == 0).count();
-        let be = head.chunks_exact(2).filter(|p| p[0] == 0 && ascii(p[1])).count();
+        let le = head
+            .chunks_exact(2)
+            .filter(|p| ascii(p[0]) && p[1] == 0)
+            .count();
+        let be = head
+            .chunks_exact(2)
+            .filter(|p| p[0] == 0 && ascii(p[1]))
+            .count();
         if le * 10 >= pairs * 9 {
             return Some("UTF-16 (little-endian)");
         }
@@ -790,7 +796,10 @@ mod tests {
     fn through_fifo(name: &str, bytes: Vec<u8>, opts: ReadOptions) -> Result<Signal, SignalError> {
         let d = tempfile::tempdir().unwrap();
         let p = d.path().join(name);
-        let ok = std::process::Command::new("mkfifo").arg(&p).status().unwrap();
+        let ok = std::process::Command::new("mkfifo")
+            .arg(&p)
+            .status()
+            .unwrap();
         assert!(ok.success());
         let wp = p.clone();
         std::thread::spawn(move || {
@@ -837,7 +846,10 @@ mod tests {
             let p = file(d.path(), name, bytes);
             let e = open(&p, &ReadOptions::default()).err().unwrap();
             let m = e.to_string();
-            assert!(m.contains("UTF-16") && m.contains(want) && m.contains("UTF-8"), "{m}");
+            assert!(
+                m.contains("UTF-16") && m.contains(want) && m.contains("UTF-8"),
+                "{m}"
+            );
         }
     }
 

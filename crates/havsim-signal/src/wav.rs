@@ -85,7 +85,10 @@ fn parse_fmt(path: &Path, b: &[u8]) -> Result<Format, SignalError> {
         detail: d,
     };
     if b.len() < 16 {
-        return Err(bad(format!("the fmt chunk has {} bytes, fewer than 16", b.len())));
+        return Err(bad(format!(
+            "the fmt chunk has {} bytes, fewer than 16",
+            b.len()
+        )));
     }
     let u16at = |i: usize| u16::from_le_bytes([b[i], b[i + 1]]);
     let mut f = Format {
@@ -99,7 +102,7 @@ fn parse_fmt(path: &Path, b: &[u8]) -> Result<Format, SignalError> {
     if f.tag == 0xFFFE {
         if b.len() < 40 || u16at(16) < 22 {
             return Err(bad(
-                "WAVE_FORMAT_EXTENSIBLE header shorter than 40 bytes".into(),
+                "WAVE_FORMAT_EXTENSIBLE header shorter than 40 bytes".into()
             ));
         }
         let valid = u16at(18);
@@ -154,7 +157,7 @@ impl WavSource {
                 "the header declares {channels} channels; at most {MAX_CHANNELS} are read (a vibration recording has 1 to a few dozen; the header is probably corrupt)"
             )));
         }
-        if fmt.block_align == 0 || fmt.block_align as usize % channels != 0 {
+        if fmt.block_align == 0 || !(fmt.block_align as usize).is_multiple_of(channels) {
             return Err(bad(format!(
                 "block align {} is not a whole number of bytes per sample for {channels} channels",
                 fmt.block_align
@@ -770,7 +773,10 @@ mod tests {
     fn regression_extensible_24_in_32_is_left_justified() {
         let d = tempfile::tempdir().unwrap();
         let raw: Vec<i32> = vec![0, 1 << 22, -(1 << 23), (1 << 23) - 1, -1, 4_000_000];
-        let want: Vec<f64> = raw.iter().map(|&r| r as f64 / 8_388_608.0 * 100.0).collect();
+        let want: Vec<f64> = raw
+            .iter()
+            .map(|&r| r as f64 / 8_388_608.0 * 100.0)
+            .collect();
         // Left-justified, as WAVE_FORMAT_EXTENSIBLE defines: the code in the top 24 bits.
         let left: Vec<i32> = raw.iter().map(|&r| r << 8).collect();
         let p = file(
@@ -783,15 +789,30 @@ mod tests {
         assert!(sig.info.notes.iter().any(|n| n.contains("left-justified")));
         // The full-scale rails of the valid bits still count as clipping.
         let rails = vec![((1 << 23) - 1) << 8; 3];
-        let p = file(d.path(), "c.wav", ext_wav(1, 1, 20_000, 32, 24, &[], &i32_le(&rails)));
+        let p = file(
+            d.path(),
+            "c.wav",
+            ext_wav(1, 1, 20_000, 32, 24, &[], &i32_le(&rails)),
+        );
         let sig = crate::read_file(&p, &scaled(1.0)).unwrap();
         assert_eq!(sig.report.channels[0].clipped_samples, 3);
         // The ordinary 24-in-24 case.
-        let packed: Vec<u8> = raw.iter().flat_map(|x| x.to_le_bytes()[..3].to_vec()).collect();
-        let p = file(d.path(), "p.wav", ext_wav(1, 1, 20_000, 24, 24, &[], &packed));
+        let packed: Vec<u8> = raw
+            .iter()
+            .flat_map(|x| x.to_le_bytes()[..3].to_vec())
+            .collect();
+        let p = file(
+            d.path(),
+            "p.wav",
+            ext_wav(1, 1, 20_000, 24, 24, &[], &packed),
+        );
         assert_eq!(crate::read_file(&p, &scaled(100.0)).unwrap().data, want);
         // Right-justified (non-zero padding bits) is an error, not a value 256 times too small.
-        let p = file(d.path(), "r.wav", ext_wav(1, 1, 20_000, 32, 24, &[], &i32_le(&raw)));
+        let p = file(
+            d.path(),
+            "r.wav",
+            ext_wav(1, 1, 20_000, 32, 24, &[], &i32_le(&raw)),
+        );
         let e = crate::read_file(&p, &scaled(100.0)).err().unwrap();
         assert!(e.to_string().contains("left-justified"), "{e}");
         assert!(e.to_string().contains("sample frame 3"), "{e}");
@@ -820,9 +841,16 @@ mod tests {
     #[test]
     fn regression_odd_chunk_with_pad_byte_before_data() {
         let d = tempfile::tempdir().unwrap();
-        let data: Vec<u8> = [0.5f32, -1.5].iter().flat_map(|x| x.to_le_bytes()).collect();
+        let data: Vec<u8> = [0.5f32, -1.5]
+            .iter()
+            .flat_map(|x| x.to_le_bytes())
+            .collect();
         let extra: &[(&[u8; 4], &[u8])] = &[(b"LIST", b"INFOabc"), (b"junk", b"")];
-        let p = file(d.path(), "odd.wav", ext_wav(3, 1, 20_000, 32, 32, extra, &data));
+        let p = file(
+            d.path(),
+            "odd.wav",
+            ext_wav(3, 1, 20_000, 32, 32, extra, &data),
+        );
         let sig = crate::read_file(&p, &ReadOptions::default()).unwrap();
         assert_eq!(sig.data, vec![0.5, -1.5]);
         // A writer that left the pad byte out is still read.
@@ -905,6 +933,9 @@ mod tests {
         };
         let e = open(&p, &o(10_000.0)).err().unwrap();
         assert!(e.to_string().contains("20000 Hz of the WAV header"), "{e}");
-        assert_eq!(open(&p, &o(20_000.0)).unwrap().info().sample_rate_hz, 20_000.0);
+        assert_eq!(
+            open(&p, &o(20_000.0)).unwrap().info().sample_rate_hz,
+            20_000.0
+        );
     }
 }
