@@ -88,6 +88,15 @@ enum Decimal {
     Comma,
 }
 
+/// Number parsing state: the decimal separator, settled on the first number that has one.
+struct Cells {
+    decimal: Decimal,
+    /// The decimal comma was recognised from the data (for the note).
+    comma_detected: bool,
+    /// Scratch for a number with a decimal comma, allocated once.
+    num: String,
+}
+
 /// A CSV recording read row by row with a fixed buffer.
 pub struct CsvSource {
     path: PathBuf,
@@ -102,11 +111,7 @@ pub struct CsvSource {
     chan_cols: Vec<usize>,
     headers: Vec<String>,
     gain: f64,
-    decimal: Decimal,
-    /// The decimal comma was recognised from the data (for the note).
-    comma_detected: bool,
-    /// Scratch for a number with a decimal comma, allocated once.
-    num: String,
+    cells: Cells,
     /// Rows read ahead: (line, time, values...) flattened with stride 3 + channels.
     ahead: Vec<f64>,
     ahead_pos: usize,
@@ -154,10 +159,32 @@ fn split_unit(name: &str) -> (&str, Option<&str>) {
     (n, None)
 }
 
+/// A header cell in UTF-8, or else Latin-1 (Windows exports: `m/s²`, `µs` as single bytes).
+fn decode_header(b: &[u8]) -> String {
+    match std::str::from_utf8(b) {
+        Ok(s) => s.to_string(),
+        Err(_) => b.iter().map(|&c| c as char).collect(),
+    }
+}
+
 /// Names of a time column, lower case, in a few languages.
 const TIME_NAMES: &[&str] = &[
-    "time", "t", "zeit", "temps", "tiempo", "tempo", "timestamp", "time stamp", "zeitstempel",
-    "tid", "czas", "tijd", "aika", "elapsed time", "relative time", "rel. time",
+    "time",
+    "t",
+    "zeit",
+    "temps",
+    "tiempo",
+    "tempo",
+    "timestamp",
+    "time stamp",
+    "zeitstempel",
+    "tid",
+    "czas",
+    "tijd",
+    "aika",
+    "elapsed time",
+    "relative time",
+    "rel. time",
 ];
 
 /// Whether a header names a time column, and its unit when the header says one:
@@ -167,7 +194,9 @@ fn time_header(name: &str) -> Option<Result<Option<TimeUnit>, String>> {
     let base = base.to_lowercase();
     let from_bracket = |u: Option<&str>| match u {
         None => Ok(None),
-        Some(u) => TimeUnit::parse_unit(u).map(Some).ok_or_else(|| u.to_string()),
+        Some(u) => TimeUnit::parse_unit(u)
+            .map(Some)
+            .ok_or_else(|| u.to_string()),
     };
     if TIME_NAMES.contains(&base.as_str()) {
         return Some(from_bracket(unit));
@@ -303,10 +332,7 @@ impl CsvSource {
         let mut header_line = None;
         let mut line_no = 0u64;
         let mut raw = Vec::new();
-        loop {
-            let Some(complete) = read_line_bounded(&mut br, &mut raw).map_err(ioe)? else {
-                break;
-            };
+        while let Some(complete) = read_line_bounded(&mut br, &mut raw).map_err(ioe)? {
             line_no += 1;
             if !complete {
                 return Err(line_too_long(path, line_no));
@@ -327,7 +353,7 @@ impl CsvSource {
                 }
                 continue;
             }
-            header_line = Some(t.to_string());
+            header_line = Some((t.to_string(), bytes.to_vec()));
             break;
         }
         if line_no == 0 {
@@ -336,7 +362,7 @@ impl CsvSource {
                 what: "0 bytes".into(),
             });
         }
-        let Some(header_line) = header_line else {
+        let Some((header_line, header_raw)) = header_line else {
             return Err(SignalError::Empty {
                 path: path.into(),
                 what: "no header row (only comments or blank lines)".into(),
@@ -361,12 +387,12 @@ impl CsvSource {
                 .delimiter(delim)
                 .has_headers(false)
                 .flexible(true)
-                .from_reader(header_line.as_bytes());
+                .from_reader(&header_raw[..]);
             let mut rec = csv::ByteRecord::new();
             match hr.read_byte_record(&mut rec) {
                 Ok(_) => rec
                     .iter()
-                    .map(|s| excerpt(String::from_utf8_lossy(s).trim()))
+                    .map(|s| excerpt(decode_header(s).trim()))
                     .collect(),
                 Err(e) => return Err(csv_err(path, header_no - 1, None, e)),
             }
@@ -401,7 +427,9 @@ impl CsvSource {
             Some(w) => {
                 let i = headers
                     .iter()
-                    .position(|h| h.eq_ignore_ascii_case(w) || split_unit(h).0.eq_ignore_ascii_case(w))
+                    .position(|h| {
+                        h.eq_ignore_ascii_case(w) || split_unit(h).0.eq_ignore_ascii_case(w)
+                    })
                     .or_else(|| {
                         w.parse::<usize>()
                             .ok()
@@ -535,7 +563,10 @@ impl CsvSource {
                 (ou, UnitsSource::Options)
             }
             (None, None) => {
-                notes.push("acceleration unit m/s² (the default: no unit in the header, no --units)".into());
+                notes.push(
+                    "acceleration unit m/s² (the default: no unit in the header, no --units)"
+                        .into(),
+                );
                 (Units::MetresPerSecondSquared, UnitsSource::Default)
             }
         };
@@ -592,9 +623,11 @@ impl CsvSource {
             chan_cols,
             headers,
             gain,
-            decimal,
-            comma_detected: false,
-            num: String::new(),
+            cells: Cells {
+                decimal,
+                comma_detected: false,
+                num: String::new(),
+            },
             ahead: Vec::new(),
             ahead_pos: 0,
             period_s: 0.0,
@@ -629,7 +662,7 @@ impl CsvSource {
                 what: "a header but no data rows".into(),
             });
         }
-        if src.comma_detected {
+        if src.cells.comma_detected {
             notes.push("decimal comma recognised in the numbers".into());
         }
 
@@ -660,7 +693,11 @@ impl CsvSource {
             src.first_time = Some(a);
             src.first_row = Some((0, src.ahead[1], src.ahead[2]));
             for r in 0..rows {
-                src.note_time(r as u64, src.ahead[r * stride + 1], src.ahead[r * stride + 2]);
+                src.note_time(
+                    r as u64,
+                    src.ahead[r * stride + 1],
+                    src.ahead[r * stride + 2],
+                );
             }
         }
         let from_time = match src.fit_rate() {
@@ -805,109 +842,21 @@ impl CsvSource {
                 ),
             });
         }
-        let record = std::mem::take(&mut self.record);
-        let res = self.parse_row(&record, line, row);
-        self.record = record;
-        res?;
-        Ok(true)
-    }
-
-    fn parse_row(
-        &mut self,
-        record: &csv::ByteRecord,
-        line: u64,
-        row: &mut [f64],
-    ) -> Result<(), SignalError> {
+        let at = Cell {
+            path: &self.path,
+            headers: &self.headers,
+            line,
+        };
         if let Some((ti, factor)) = self.time_col {
-            let (t, q) = self.parse_cell(line, ti, &record[ti], true)?;
+            let (t, q) = self.cells.parse(&at, ti, &self.record[ti], true)?;
             row[1] = t * factor;
             row[2] = q * factor;
         }
-        for k in 0..self.chan_cols.len() {
-            let ci = self.chan_cols[k];
-            let (v, _) = self.parse_cell(line, ci, &record[ci], false)?;
+        for (k, &ci) in self.chan_cols.iter().enumerate() {
+            let (v, _) = self.cells.parse(&at, ci, &self.record[ci], false)?;
             row[3 + k] = v * self.gain;
         }
-        Ok(())
-    }
-
-    /// A number and its printed resolution. Settles the decimal separator on the first number
-    /// that has one, and refuses a file that mixes them.
-    fn parse_cell(
-        &mut self,
-        line: u64,
-        col: usize,
-        text: &[u8],
-        is_time: bool,
-    ) -> Result<(f64, f64), SignalError> {
-        let bad = |hint: String| SignalError::NotANumber {
-            path: self.path.clone(),
-            line,
-            column: self.headers[col].clone(),
-            text: excerpt(&String::from_utf8_lossy(text)),
-            hint,
-        };
-        let plain = || {
-            if is_time {
-                "every cell of the time column must be a number (seconds, or the unit in its header / --time-unit), not a date or clock time; choose another column with --time-col, or drop it and pass --fs".to_string()
-            } else {
-                "every cell of the acceleration columns must be a decimal number".to_string()
-            }
-        };
-        let Ok(s) = std::str::from_utf8(text) else {
-            return Err(bad(plain()));
-        };
-        let s = s.trim();
-        let comma = s.contains(',');
-        let point = s.contains('.');
-        if comma && point {
-            return Err(bad(
-                "it has both '.' and ',' (a thousands separator?): export the numbers without thousands separators".into(),
-            ));
-        }
-        let s = if comma {
-            match self.decimal {
-                Decimal::Point => {
-                    return Err(bad(
-                        "a decimal comma, but this file's numbers use '.' (the delimiter is ',', or earlier numbers had a '.'): export the file with one decimal separator, or pass --decimal-comma if all numbers use ','".into(),
-                    ));
-                }
-                Decimal::Unknown => {
-                    self.decimal = Decimal::Comma;
-                    self.comma_detected = true;
-                }
-                Decimal::Comma => {}
-            }
-            self.num.clear();
-            self.num.extend(s.chars().map(|c| if c == ',' { '.' } else { c }));
-            self.num.as_str()
-        } else {
-            if point {
-                match self.decimal {
-                    Decimal::Comma => {
-                        return Err(bad(
-                            "the file uses a decimal comma but this number has a '.': export the file with one decimal separator".into(),
-                        ));
-                    }
-                    Decimal::Unknown => self.decimal = Decimal::Point,
-                    Decimal::Point => {}
-                }
-            }
-            s
-        };
-        let v: f64 = match s.parse() {
-            Ok(v) => v,
-            Err(_) => return Err(bad(plain())),
-        };
-        if !v.is_finite() {
-            return Err(SignalError::NonFinite {
-                path: self.path.clone(),
-                location: format!("line {line}, column \"{}\"", self.headers[col]),
-                value: v,
-            });
-        }
-        let q = if is_time { quantum(s.as_bytes()) } else { 0.0 };
-        Ok((v, q))
+        Ok(true)
     }
 
     /// Over the whole file, the time column and a stated rate must still agree (the rows read
@@ -968,34 +917,141 @@ impl CsvSource {
     }
 }
 
+/// Where a cell is, for messages.
+struct Cell<'a> {
+    path: &'a Path,
+    headers: &'a [String],
+    line: u64,
+}
+
+impl Cells {
+    /// A number and its printed resolution. Settles the decimal separator on the first number
+    /// that has one, and refuses a file that mixes them.
+    fn parse(
+        &mut self,
+        at: &Cell,
+        col: usize,
+        text: &[u8],
+        is_time: bool,
+    ) -> Result<(f64, f64), SignalError> {
+        let line = at.line;
+        let bad = |hint: String| SignalError::NotANumber {
+            path: at.path.into(),
+            line,
+            column: at.headers[col].clone(),
+            text: excerpt(&String::from_utf8_lossy(text)),
+            hint,
+        };
+        let plain = || {
+            if is_time {
+                "every cell of the time column must be a number (seconds, or the unit in its header / --time-unit), not a date or clock time; choose another column with --time-col, or drop it and pass --fs".to_string()
+            } else {
+                "every cell of the acceleration columns must be a decimal number".to_string()
+            }
+        };
+        let Ok(s) = std::str::from_utf8(text) else {
+            return Err(bad(plain()));
+        };
+        let s = s.trim();
+        let comma = s.contains(',');
+        let point = s.contains('.');
+        if comma && point {
+            return Err(bad(
+                "it has both '.' and ',' (a thousands separator?): export the numbers without thousands separators".into(),
+            ));
+        }
+        let s = if comma {
+            match self.decimal {
+                Decimal::Point => {
+                    return Err(bad(
+                        "a decimal comma, but this file's numbers use '.' (the delimiter is ',', or earlier numbers had a '.'): export the file with one decimal separator, or pass --decimal-comma if all numbers use ','".into(),
+                    ));
+                }
+                Decimal::Unknown => {
+                    self.decimal = Decimal::Comma;
+                    self.comma_detected = true;
+                }
+                Decimal::Comma => {}
+            }
+            self.num.clear();
+            self.num
+                .extend(s.chars().map(|c| if c == ',' { '.' } else { c }));
+            self.num.as_str()
+        } else {
+            if point {
+                match self.decimal {
+                    Decimal::Comma => {
+                        return Err(bad(
+                            "the file uses a decimal comma but this number has a '.': export the file with one decimal separator".into(),
+                        ));
+                    }
+                    Decimal::Unknown => self.decimal = Decimal::Point,
+                    Decimal::Point => {}
+                }
+            }
+            s
+        };
+        let v: f64 = match s.parse() {
+            Ok(v) => v,
+            Err(_) => return Err(bad(plain())),
+        };
+        if !v.is_finite() {
+            return Err(SignalError::NonFinite {
+                path: at.path.into(),
+                location: format!("line {line}, column \"{}\"", at.headers[col]),
+                value: v,
+            });
+        }
+        let q = if is_time { quantum(s.as_bytes()) } else { 0.0 };
+        Ok((v, q))
+    }
+}
+
 /// What to suggest when the rate is out of range: a time column in the wrong unit is the
 /// common mistake.
 fn rate_hints(from_time: bool, unit: Option<TimeUnit>, fs: f64) -> (String, String) {
     let plausible = |f: f64| (2500.0..=1e6).contains(&f);
     let mut low = "record again at a higher rate".to_string();
-    let mut high =
-        "check the rate: --fs and `# sample_rate_hz` are in Hz".to_string();
+    let mut high = "check the rate: --fs and `# sample_rate_hz` are in Hz".to_string();
     if from_time {
         match unit {
             Some(TimeUnit::Seconds) => {
                 if plausible(fs * 1e3) {
-                    low = format!("is the time column in ms? try --time-unit ms (that gives {} Hz)", fs * 1e3);
+                    low = format!(
+                        "is the time column in ms? try --time-unit ms (that gives {} Hz)",
+                        fs * 1e3
+                    );
                 } else if plausible(fs * 1e6) {
-                    low = format!("is the time column in us? try --time-unit us (that gives {} Hz)", fs * 1e6);
+                    low = format!(
+                        "is the time column in us? try --time-unit us (that gives {} Hz)",
+                        fs * 1e6
+                    );
                 }
             }
             Some(TimeUnit::Milliseconds) => {
                 if plausible(fs / 1e3) {
-                    high = format!("is the time column in seconds though headed in ms (e.g. time_ms)? try --time-unit s (that gives {} Hz)", fs / 1e3);
+                    high = format!(
+                        "is the time column in seconds though headed in ms (e.g. time_ms)? try --time-unit s (that gives {} Hz)",
+                        fs / 1e3
+                    );
                 } else if plausible(fs * 1e3) {
-                    low = format!("is the time column in us? try --time-unit us (that gives {} Hz)", fs * 1e3);
+                    low = format!(
+                        "is the time column in us? try --time-unit us (that gives {} Hz)",
+                        fs * 1e3
+                    );
                 }
             }
             Some(TimeUnit::Microseconds) => {
                 if plausible(fs / 1e6) {
-                    high = format!("is the time column in seconds though headed in us? try --time-unit s (that gives {} Hz)", fs / 1e6);
+                    high = format!(
+                        "is the time column in seconds though headed in us? try --time-unit s (that gives {} Hz)",
+                        fs / 1e6
+                    );
                 } else if plausible(fs / 1e3) {
-                    high = format!("is the time column in ms though headed in us? try --time-unit ms (that gives {} Hz)", fs / 1e3);
+                    high = format!(
+                        "is the time column in ms though headed in us? try --time-unit ms (that gives {} Hz)",
+                        fs / 1e3
+                    );
                 }
             }
             None => {}
@@ -1341,7 +1397,13 @@ mod tests {
             let text = shortest(20_000.0, rows, "");
             let e = rd_opts(&text, &fs(10_000.0)).err().unwrap();
             assert!(
-                matches!(e, SignalError::RateContradiction { stated_hz: 10_000.0, .. }),
+                matches!(
+                    e,
+                    SignalError::RateContradiction {
+                        stated_hz: 10_000.0,
+                        ..
+                    }
+                ),
                 "{rows}: {e}"
             );
             let m = e.to_string();
@@ -1354,7 +1416,9 @@ mod tests {
             let sig = rd_opts(&shortest(20_000.0, rows, ""), &fs(20_010.0)).unwrap();
             assert_eq!(sig.info.sample_rate_hz, 20_010.0);
         }
-        let e = rd_opts(&shortest(20_000.0, 3000, ""), &fs(20_030.0)).err().unwrap();
+        let e = rd_opts(&shortest(20_000.0, 3000, ""), &fs(20_030.0))
+            .err()
+            .unwrap();
         assert!(matches!(e, SignalError::RateContradiction { .. }), "{e}");
     }
 
@@ -1372,10 +1436,7 @@ mod tests {
         let p = file(d.path(), "drift.csv", &s);
         let mut src = open(&p, &fs(10_000.0)).unwrap();
         let e = crate::read_all(&mut src).err().unwrap();
-        assert!(
-            matches!(e, SignalError::RateContradiction { .. }),
-            "{e}"
-        );
+        assert!(matches!(e, SignalError::RateContradiction { .. }), "{e}");
         assert!(e.to_string().contains("all 20000 rows"), "{e}");
     }
 
@@ -1424,7 +1485,10 @@ mod tests {
         let e = rd(&s).err().unwrap();
         let m = e.to_string();
         assert!(matches!(e, SignalError::SampleRateTooLow { .. }), "{m}");
-        assert!(m.contains("10 Hz") && m.contains("try --time-unit ms"), "{m}");
+        assert!(
+            m.contains("10 Hz") && m.contains("try --time-unit ms"),
+            "{m}"
+        );
         let o = ReadOptions {
             time_unit: Some(crate::TimeUnit::Milliseconds),
             ..ReadOptions::default()
@@ -1476,9 +1540,14 @@ mod tests {
         let e = rd_opts(passwd, &fs(10_000.0)).err().unwrap();
         let m = e.to_string();
         assert!(matches!(e, SignalError::NotANumber { .. }), "{m}");
-        assert!(!m.contains("nologin-with-a-long-tail-of-text-that-goes-on"), "{m}");
+        assert!(
+            !m.contains("nologin-with-a-long-tail-of-text-that-goes-on"),
+            "{m}"
+        );
         assert!(!m.contains('\x1b'), "{m}");
-        let SignalError::NotANumber { text, .. } = e else { unreachable!() };
+        let SignalError::NotANumber { text, .. } = e else {
+            unreachable!()
+        };
         assert!(text.chars().count() <= crate::EXCERPT_CHARS + 1, "{text}");
         // A long header line is shortened in the channel name too.
         let long = format!("{}\n1\n", "h".repeat(500));
@@ -1506,7 +1575,12 @@ mod tests {
         }
         let sig = rd("time_s,z\n0,2\n0.0001,4\n").unwrap();
         assert_eq!(sig.info.units_source, crate::UnitsSource::Default);
-        assert!(sig.info.notes.iter().any(|n| n.contains("m/s² (the default")));
+        assert!(
+            sig.info
+                .notes
+                .iter()
+                .any(|n| n.contains("m/s² (the default"))
+        );
         let g_opt = ReadOptions {
             units: Some(Units::StandardGravity),
             ..ReadOptions::default()
@@ -1516,12 +1590,16 @@ mod tests {
         assert_eq!(sig.data, vec![2.0 * g, 4.0 * g]);
         // Agreeing header and option: fine; contradicting: an error naming both.
         assert!(rd_opts("time_s,z [g]\n0,2\n0.0001,4\n", &g_opt).is_ok());
-        let e = rd_opts("time_s,z [m/s²]\n0,2\n0.0001,4\n", &g_opt).err().unwrap();
+        let e = rd_opts("time_s,z [m/s²]\n0,2\n0.0001,4\n", &g_opt)
+            .err()
+            .unwrap();
         let m = e.to_string();
         assert!(matches!(e, SignalError::UnitsContradiction { .. }), "{m}");
         assert!(m.contains("m/s²") && m.contains(" g"), "{m}");
         // Axes in different units.
-        let e = rd("t,x [g],y [m/s2],z [g]\n0,1,1,1\n0.0001,1,1,1\n").err().unwrap();
+        let e = rd("t,x [g],y [m/s2],z [g]\n0,1,1,1\n0.0001,1,1,1\n")
+            .err()
+            .unwrap();
         assert!(e.to_string().contains("different units"), "{e}");
         // Time units in headers.
         for (head, step) in [
@@ -1554,7 +1632,11 @@ mod tests {
         assert_eq!(sig.info.axes, Some([0, 1, 2]));
         assert_eq!(sig.channel(1)[3], -0.25);
         assert_eq!(sig.channel(2)[0], 1.5);
-        assert!(sig.info.notes.iter().any(|n| n.contains("decimal comma")), "{:?}", sig.info.notes);
+        assert!(
+            sig.info.notes.iter().any(|n| n.contains("decimal comma")),
+            "{:?}",
+            sig.info.notes
+        );
         // Tabs, ms time, "Accel X" axes, values in g.
         let mut s = String::from("Time (ms)\tAccel X [g]\tAccel Y [g]\tAccel Z [g]\n");
         for i in 0..50 {
@@ -1565,7 +1647,11 @@ mod tests {
         assert_eq!(sig.info.axes, Some([0, 1, 2]));
         assert_eq!(sig.channel(0)[0], 0.5 * 9.80665);
         // French, Spanish, "Timestamp", a_x names.
-        for head in ["Temps (s);a_x [m/s²];a_y [m/s²];a_z [m/s²]", "Tiempo;ax;ay;az", "Timestamp;acc_x;acc_y;acc_z"] {
+        for head in [
+            "Temps (s);a_x [m/s²];a_y [m/s²];a_z [m/s²]",
+            "Tiempo;ax;ay;az",
+            "Timestamp;acc_x;acc_y;acc_z",
+        ] {
             let text = format!("{head}\n0;1;2;3\n0,0001;1;2;3\n0,0002;1;2;3\n");
             let sig = rd(&text).unwrap();
             assert_eq!(sig.info.sample_rate_hz, 10_000.0, "{head}");
@@ -1585,10 +1671,27 @@ mod tests {
         assert!(e.to_string().contains("--decimal-comma"), "{e}");
         let e = rd("t;z\n0,0000;1\n0,0001;1.500,5\n").err().unwrap();
         assert!(e.to_string().contains("thousands"), "{e}");
-        let e = rd_opts("z\n1\n", &ReadOptions { time_column: Some("when".into()), ..fs(10_000.0) })
-            .err()
-            .unwrap();
+        let e = rd_opts(
+            "z\n1\n",
+            &ReadOptions {
+                time_column: Some("when".into()),
+                ..fs(10_000.0)
+            },
+        )
+        .err()
+        .unwrap();
         assert!(e.to_string().contains("--time-col"), "{e}");
     }
-}
 
+    #[test]
+    fn latin1_header_units_are_read() {
+        let mut b = b"Zeit [\xb5s];Z [m/s\xb2]\n0;1\n100;2\n".to_vec();
+        b.extend_from_slice(b"200;3\n");
+        let d = tempfile::tempdir().unwrap();
+        let p = file(d.path(), "l1.csv", b);
+        let sig = read_file(&p, &ReadOptions::default()).unwrap();
+        assert_eq!(sig.info.sample_rate_hz, 10_000.0);
+        assert_eq!(sig.info.units_source, crate::UnitsSource::Header);
+        assert_eq!(sig.info.channel_names, vec!["Z [m/s²]"]);
+    }
+}
