@@ -199,8 +199,19 @@ fn run_on_current_pool(
                 parallel: false,
                 plans: Some(plans.clone()),
             };
-            let r = open_source(tool)
-                .and_then(|mut src| replay(&mut src, std::slice::from_ref(&models[m]), &opts));
+            // a synthetic tool is generated twice (calibration, then replay): refuse an absurd
+            // one before generating anything
+            let r = match &tool.source {
+                ToolSource::Synth { params, .. } => crate::replay::check_work(
+                    &tool.name,
+                    params.frames() as f64,
+                    2 * models[m].dof(),
+                ),
+                ToolSource::File { .. } => Ok(()),
+            };
+            let r = r.and_then(|_| open_source(tool)).and_then(|mut src| {
+                replay(&mut src, std::slice::from_ref(&models[m]), &opts)
+            });
             progress(
                 done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1,
                 total,

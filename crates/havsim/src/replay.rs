@@ -479,13 +479,7 @@ pub fn replay(
     // Refuse absurd jobs up front, with the estimate (frames known for WAV and synthetic).
     if let Some(frames) = info.frames {
         let states: usize = plans.iter().map(|(i, _)| 2 * models[*i].dof()).sum();
-        let work = (frames as f64 + preroll as f64) * (states.max(1) as f64);
-        if work > MAX_WORK {
-            return Err(JobError::Invalid(format!(
-                "{}: {frames} frames x {states} model states = {work:.2e} state updates, more than the {MAX_WORK:.0e} one replay may take; shorten the signal or run fewer gloves",
-                info.source
-            )));
-        }
+        check_work(&info.source, frames as f64 + preroll as f64, states)?;
     }
     let meter_settle_s = opts.settle_s + preroll as f64 / fs;
     let mut consumer = Consumer {
@@ -681,6 +675,18 @@ pub fn replay(
         results,
         note: MODEL_ESTIMATE_NOTE.to_string(),
     })
+}
+
+/// Refuses a job of `frames` through models with `states` states in all when it exceeds
+/// [`MAX_WORK`], with the estimate in the message.
+pub fn check_work(source: &str, frames: f64, states: usize) -> Result<(), JobError> {
+    let work = frames * (states.max(1) as f64);
+    if !(work <= MAX_WORK) {
+        return Err(JobError::Invalid(format!(
+            "{source}: {frames:.3e} frames x {states} model states = {work:.2e} state updates, more than the {MAX_WORK:.0e} one run may take (~25 min of one core); shorten the signal or run fewer gloves"
+        )));
+    }
+    Ok(())
 }
 
 /// A result that is not a finite number is an error for the run, never a number ("-" in a
