@@ -136,8 +136,7 @@ pub enum SimError {
     InvalidSampleRate(f64),
     /// The sample rate is above [`MAX_SAMPLE_RATE_HZ`].
     #[error(
-        "sample rate {sample_rate_hz} Hz is too high: havsim simulates at most {max} Hz (is the rate in the file right?)",
-        max = MAX_SAMPLE_RATE_HZ
+        "sample rate {sample_rate_hz:e} Hz is too high: havsim simulates at most 1e6 Hz (1 MHz; is the rate in the file right?)"
     )]
     SampleRateTooHigh {
         /// The rate asked for, Hz.

@@ -1029,4 +1029,79 @@ mod tests {
         .unwrap_err();
         assert!(e.to_string().contains("nothing left to evaluate"), "{e}");
     }
+
+    fn one_axis(fs: f64, data: Vec<f64>) -> MemorySource {
+        let info = havsim_signal::SignalInfo {
+            source: "mem".into(),
+            sample_rate_hz: fs,
+            channel_names: vec!["z".into()],
+            frames: None,
+            drive_channel: 0,
+            axes: None,
+            axis_factor: 1.0,
+            notes: vec![],
+            warnings: vec![],
+        };
+        MemorySource::new(info, data).unwrap()
+    }
+
+    #[test]
+    fn regression_preroll_of_a_billion_frames() {
+        // 200 frames of DC declared at 1 GHz pre-rolled 10⁹ frames (76 s, D17); the meters
+        // alone (no model) now pre-roll at most MAX_PREROLL_FRAMES
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let mut src = one_axis(1e9, vec![10.0; 200]);
+            let _ = tx.send(replay(&mut src, &[], &ReplayOptions::default()).is_ok());
+        });
+        let t = std::time::Instant::now();
+        rx.recv_timeout(std::time::Duration::from_secs(20))
+            .expect("the replay answers within seconds");
+        assert!(t.elapsed().as_secs_f64() < 20.0);
+        // with models, the planner refuses the rate
+        let mut src = one_axis(1e9, vec![10.0; 200]);
+        let e = replay(&mut src, &load_models(None, &[]).unwrap(), &ReplayOptions::default())
+            .unwrap_err();
+        assert!(e.to_string().contains("too high"), "{e}");
+    }
+
+    #[test]
+    fn regression_overflowing_signal_gives_nan_with_exit_0() {
+        // a signal whose square overflows gave a_w = inf and NaN ratios, reported as results
+        let data: Vec<f64> = multisine(1.0, &[(125.0, 1e300)]);
+        let mut src = one_axis(FS, data);
+        let e = replay(&mut src, &load_models(None, &["bare".into()]).unwrap(), &ReplayOptions::default())
+            .unwrap_err();
+        assert!(e.to_string().contains("not a finite number"), "{e}");
+    }
+
+    #[test]
+    fn regression_dense_fallback_claims_same_results() {
+        // the dense fallback's note said "same results"; on a stiff glove that was false (D7)
+        let dir = std::env::temp_dir().join(format!("havsim-replay-stiff-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("stiff.toml");
+        let text = include_str!("../../havsim-model/data/gloves/gel-filled.toml")
+            .replace("name = \"gel-filled\"", "name = \"stiff\"")
+            .replace("c4 = { value = 75,", "c4 = { value = 1e9,")
+            .replace("c5 = { value = 163,", "c5 = { value = 1e9,");
+        std::fs::write(&path, text).unwrap();
+        let models = load_models(None, &[path.to_str().unwrap().to_string()]).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        let mut src = one_axis(FS, multisine(3.0, &[(125.0, 4.0)]));
+        let opts = ReplayOptions {
+            settle_s: 1.0,
+            ..ReplayOptions::default()
+        };
+        let r = replay(&mut src, &models, &opts).unwrap();
+        assert!(
+            r.signal.warnings.iter().all(|w| !w.contains("same results")),
+            "{:?}",
+            r.signal.warnings
+        );
+        let fingers = r.results.iter().find(|x| x.site == "fingers").unwrap();
+        let want = 4.0 * analog_magnitude(Weighting::Wh, 125.0) / 2f64.sqrt()
+            * models[0].transmissibility(Site::Fingers, 125.0).unwrap().norm();
+        assert!((fingers.a_w_rms / want - 1.0).abs() < 0.01, "{} vs {want}", fingers.a_w_rms);
+    }
 }
