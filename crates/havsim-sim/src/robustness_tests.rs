@@ -17,7 +17,8 @@ fn bounded<T: Send + 'static>(secs: u64, f: impl FnOnce() -> T + Send + 'static)
     });
     match rx.recv_timeout(Duration::from_secs(secs)) {
         Ok(v) => v,
-        Err(_) => panic!("no answer within {secs} s: a hang"),
+        Err(std::sync::mpsc::RecvTimeoutError::Timeout) => panic!("no answer within {secs} s: a hang"),
+        Err(_) => panic!("the case panicked (see above)"),
     }
 }
 
@@ -188,9 +189,10 @@ fn magnitude() -> impl Strategy<Value = String> {
 const GLOVE_PARAMS: [&str; 10] = ["m1", "m4", "m6", "c4", "c5", "c7", "k4", "k5", "k6", "k7"];
 const BODY_PARAMS: [&str; 10] = ["m_f", "m_tf", "m_p", "J_ua", "l_us", "h", "k1", "k_w", "c1", "c_rb"];
 
-/// Whatever the magnitudes: an error, or a plan whose output is finite; each case bounded.
+/// Whatever the magnitudes: an error, or a plan whose output is finite; each case bounded
+/// (10 s: cases take milliseconds, but the test machines are shared).
 fn check_case(model_text: Option<String>, glove_text: Option<String>, integrator: Integrator) {
-    bounded(5, move || {
+    bounded(10, move || {
         let file = match &model_text {
             Some(t) => match ModelFile::parse(t, "m.toml") {
                 Ok(f) => f,
@@ -209,6 +211,7 @@ fn check_case(model_text: Option<String>, glove_text: Option<String>, integrator
             return;
         };
         let _ = m.transmissibility(Site::Fingers, 100.0);
+        let _ = m.modes();
         let _ = plan_and_run(&m, 10_000.0, integrator);
     });
 }
