@@ -64,9 +64,10 @@ pub const MAX_SAMPLE_RATE_HZ: f64 = 1e6;
 /// discretisation is an error ([`SimError::Inaccurate`]), never a number.
 pub const MAX_MAGNITUDE_ERROR: f64 = 0.05;
 
-/// Dopri5 is refused when the fastest mode times the sample interval, |λ|·T, exceeds this: it
-/// would need ~|λ|·T/3.3 steps per sample, here 100 (the built-in gloves need ~1 at 10 kHz).
-pub const DOPRI5_MAX_STIFFNESS: f64 = 330.0;
+/// Dopri5 is refused when the fastest mode times the sample interval, |λ|·T, exceeds this. At
+/// rtol 1e-11 its steps are limited by accuracy, ~150 per unit of |λ|·T per sample (k = 1e10 N/m
+/// at |λ|·T = 38: 4 s for 200 samples); the built-in models are at ≤ 2 at 10 kHz, 8 at 2.5 kHz.
+pub const DOPRI5_MAX_STIFFNESS: f64 = 20.0;
 
 /// How the state is advanced from one sample to the next.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
@@ -174,7 +175,7 @@ pub enum SimError {
     },
     /// Dopri5 would need far too many steps (a stiff model); the exact step handles it.
     #[error(
-        "the {model} model is too stiff for --integrator dopri5 at {sample_rate_hz} Hz (its fastest mode decays at {fastest:.3e} 1/s, about {steps:.0} Dopri5 steps per sample); use --integrator exact"
+        "the {model} model is too stiff for --integrator dopri5 at {sample_rate_hz} Hz (its fastest mode has |λ| = {fastest:.3e} 1/s: about {steps:.0e} Dopri5 steps per sample); use --integrator exact"
     )]
     TooStiffForDopri5 {
         /// The model.
@@ -319,7 +320,7 @@ fn check_dopri5(model: &Model, ss: &StateSpace, fs: f64) -> Result<(), SimError>
             model: model.name.clone(),
             sample_rate_hz: fs,
             fastest,
-            steps: stiffness / 3.3,
+            steps: stiffness * 150.0,
         });
     }
     Ok(())

@@ -46,12 +46,12 @@ fn glove(changes: &[(&str, &str)]) -> Result<Model, havsim_model::ModelError> {
     Model::build(&ModelFile::builtin(), Some(&g))
 }
 
-/// Plans and, if that succeeds, runs 0.2 s of noise (Dopri5: 0.02 s): every output must be
+/// Plans and, if that succeeds, runs 0.2 s of noise (Dopri5: 0.01 s): every output must be
 /// finite.
 fn plan_and_run(m: &Model, fs: f64, integrator: Integrator) -> Result<(), SimError> {
     let sites = m.sites();
     let mut sim = Simulator::new(m, &sites, fs, integrator)?;
-    let secs = if integrator == Integrator::Dopri5 { 0.02 } else { 0.2 };
+    let secs = if integrator == Integrator::Dopri5 { 0.01 } else { 0.2 };
     let n = (secs * fs) as usize;
     let u: Vec<f64> = (0..n).map(|k| ((k * 7919) % 1000) as f64 / 500.0 - 1.0).collect();
     let mut y = vec![0.0; sites.len() * n];
