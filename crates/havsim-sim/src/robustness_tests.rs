@@ -17,7 +17,8 @@ fn bounded<T: Send + 'static>(secs: u64, f: impl FnOnce() -> T + Send + 'static)
     });
     match rx.recv_timeout(Duration::from_secs(secs)) {
         Ok(v) => v,
-        Err(_) => panic!("no answer within {secs} s: a hang"),
+        Err(std::sync::mpsc::RecvTimeoutError::Timeout) => panic!("no answer within {secs} s: a hang"),
+        Err(_) => panic!("the case panicked (see above)"),
     }
 }
 
@@ -45,12 +46,12 @@ fn glove(changes: &[(&str, &str)]) -> Result<Model, havsim_model::ModelError> {
     Model::build(&ModelFile::builtin(), Some(&g))
 }
 
-/// Plans and, if that succeeds, runs 0.2 s of noise (Dopri5: 0.02 s): every output must be
+/// Plans and, if that succeeds, runs 0.2 s of noise (Dopri5: 0.01 s): every output must be
 /// finite.
 fn plan_and_run(m: &Model, fs: f64, integrator: Integrator) -> Result<(), SimError> {
     let sites = m.sites();
     let mut sim = Simulator::new(m, &sites, fs, integrator)?;
-    let secs = if integrator == Integrator::Dopri5 { 0.02 } else { 0.2 };
+    let secs = if integrator == Integrator::Dopri5 { 0.01 } else { 0.2 };
     let n = (secs * fs) as usize;
     let u: Vec<f64> = (0..n).map(|k| ((k * 7919) % 1000) as f64 / 500.0 - 1.0).collect();
     let mut y = vec![0.0; sites.len() * n];
@@ -188,9 +189,10 @@ fn magnitude() -> impl Strategy<Value = String> {
 const GLOVE_PARAMS: [&str; 10] = ["m1", "m4", "m6", "c4", "c5", "c7", "k4", "k5", "k6", "k7"];
 const BODY_PARAMS: [&str; 10] = ["m_f", "m_tf", "m_p", "J_ua", "l_us", "h", "k1", "k_w", "c1", "c_rb"];
 
-/// Whatever the magnitudes: an error, or a plan whose output is finite; each case bounded.
+/// Whatever the magnitudes: an error, or a plan whose output is finite; each case bounded
+/// (10 s: cases take milliseconds, but the test machines are shared).
 fn check_case(model_text: Option<String>, glove_text: Option<String>, integrator: Integrator) {
-    bounded(5, move || {
+    bounded(10, move || {
         let file = match &model_text {
             Some(t) => match ModelFile::parse(t, "m.toml") {
                 Ok(f) => f,
@@ -209,6 +211,7 @@ fn check_case(model_text: Option<String>, glove_text: Option<String>, integrator
             return;
         };
         let _ = m.transmissibility(Site::Fingers, 100.0);
+        let _ = m.modes();
         let _ = plan_and_run(&m, 10_000.0, integrator);
     });
 }

@@ -487,13 +487,7 @@ pub fn replay(
     // Refuse absurd jobs up front, with the estimate (frames known for WAV and synthetic).
     if let Some(frames) = info.frames {
         let states: usize = plans.iter().map(|(i, _)| 2 * models[*i].dof()).sum();
-        let work = (frames as f64 + preroll as f64) * (states.max(1) as f64);
-        if work > MAX_WORK {
-            return Err(JobError::Invalid(format!(
-                "{}: {frames} frames x {states} model states = {work:.2e} state updates, more than the {MAX_WORK:.0e} one replay may take; shorten the signal or run fewer gloves",
-                info.source
-            )));
-        }
+        check_work(&info.source, frames as f64 + preroll as f64, states)?;
     }
     let meter_settle_s = opts.settle_s + preroll as f64 / fs;
     let mut consumer = Consumer {
@@ -727,6 +721,18 @@ fn check_evaluated_duration(
         if !warnings.contains(&w) {
             warnings.push(w);
         }
+    }
+    Ok(())
+}
+
+/// Refuses a job of `frames` through models with `states` states in all when it exceeds
+/// [`MAX_WORK`], with the estimate in the message.
+pub fn check_work(source: &str, frames: f64, states: usize) -> Result<(), JobError> {
+    let work = frames * (states.max(1) as f64);
+    if !(work <= MAX_WORK) {
+        return Err(JobError::Invalid(format!(
+            "{source}: {frames:.3e} frames x {states} model states = {work:.2e} state updates, more than the {MAX_WORK:.0e} one run may take (~25 min of one core); shorten the signal or run fewer gloves"
+        )));
     }
     Ok(())
 }
@@ -1098,5 +1104,89 @@ mod tests {
         // 10 s: no such warning.
         let r = run(&models, &ReplayOptions::default());
         assert!(!r.signal.warnings.iter().any(|w| w.contains("evaluated")), "{:?}", r.signal.warnings);
+    }
+
+    fn one_axis(fs: f64, data: Vec<f64>) -> MemorySource {
+        let info = havsim_signal::SignalInfo {
+            source: "mem".into(),
+            sample_rate_hz: fs,
+            channel_names: vec!["z".into()],
+            frames: None,
+            drive_channel: 0,
+            axes: None,
+            axis_factor: 1.0,
+            notes: vec![],
+            warnings: vec![],
+            units: havsim_signal::Units::MetresPerSecondSquared,
+            units_source: havsim_signal::UnitsSource::Internal,
+        };
+        MemorySource::new(info, data).unwrap()
+    }
+
+    #[test]
+    fn regression_preroll_of_a_billion_frames() {
+        // 200 frames of DC declared at 1 GHz pre-rolled 10⁹ frames (76 s, D17). Sources now
+        // refuse rates above 1 MHz; at 1 MHz the meters alone (no model) pre-roll at most
+        // MAX_PREROLL_FRAMES
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let mut src = one_axis(1e6, vec![10.0; 200]);
+            let _ = tx.send(replay(&mut src, &[], &ReplayOptions::default()).is_ok());
+        });
+        let t = std::time::Instant::now();
+        rx.recv_timeout(std::time::Duration::from_secs(20))
+            .expect("the replay answers within seconds");
+        assert!(t.elapsed().as_secs_f64() < 20.0);
+        // 1 GHz: the source itself refuses the rate
+        let info = one_axis(FS, vec![0.0]).info().clone();
+        let e = MemorySource::new(
+            havsim_signal::SignalInfo {
+                sample_rate_hz: 1e9,
+                ..info
+            },
+            vec![10.0; 200],
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("1 MHz"), "{e}");
+    }
+
+    #[test]
+    fn regression_overflowing_signal_gives_nan_with_exit_0() {
+        // a signal whose square overflows gave a_w = inf and NaN ratios, reported as results
+        let data: Vec<f64> = multisine(1.0, &[(125.0, 1e300)]);
+        let mut src = one_axis(FS, data);
+        let e = replay(&mut src, &load_models(None, &["bare".into()]).unwrap(), &ReplayOptions::default())
+            .unwrap_err();
+        assert!(e.to_string().contains("not a finite number"), "{e}");
+    }
+
+    #[test]
+    fn regression_dense_fallback_claims_same_results() {
+        // the dense fallback's note said "same results"; on a stiff glove that was false (D7)
+        let dir = std::env::temp_dir().join(format!("havsim-replay-stiff-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("stiff.toml");
+        let text = include_str!("../../havsim-model/data/gloves/gel-filled.toml")
+            .replace("name = \"gel-filled\"", "name = \"stiff\"")
+            .replace("c4 = { value = 75,", "c4 = { value = 1e9,")
+            .replace("c5 = { value = 163,", "c5 = { value = 1e9,");
+        std::fs::write(&path, text).unwrap();
+        let models = load_models(None, &[path.to_str().unwrap().to_string()]).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        let mut src = one_axis(FS, multisine(3.0, &[(125.0, 4.0)]));
+        let opts = ReplayOptions {
+            settle_s: 1.0,
+            ..ReplayOptions::default()
+        };
+        let r = replay(&mut src, &models, &opts).unwrap();
+        assert!(
+            r.signal.warnings.iter().all(|w| !w.contains("same results")),
+            "{:?}",
+            r.signal.warnings
+        );
+        let fingers = r.results.iter().find(|x| x.site == "fingers").unwrap();
+        let want = 4.0 * analog_magnitude(Weighting::Wh, 125.0) / 2f64.sqrt()
+            * models[0].transmissibility(Site::Fingers, 125.0).unwrap().norm();
+        assert!((fingers.a_w_rms / want - 1.0).abs() < 0.01, "{} vs {want}", fingers.a_w_rms);
     }
 }
