@@ -55,7 +55,13 @@ fn glove_file(dir: &Path, name: &str, c: Option<&str>, k: Option<&str>) -> Strin
         t.lines()
             .map(|l| {
                 if l.split_whitespace().next() == Some(p) {
-                    let unit = l.split("unit = \"").nth(1).unwrap().split('"').next().unwrap();
+                    let unit = l
+                        .split("unit = \"")
+                        .nth(1)
+                        .unwrap()
+                        .split('"')
+                        .next()
+                        .unwrap();
                     format!("{p} = {{ value = {v}, unit = \"{unit}\" }}")
                 } else {
                     l.to_string()
@@ -78,7 +84,19 @@ fn glove_file(dir: &Path, name: &str, c: Option<&str>, k: Option<&str>) -> Strin
 fn grinder(dir: &Path) -> String {
     let p = dir.join("grinder.wav");
     let s = p.to_str().unwrap().to_string();
-    let o = havsim_within(60, &["synth", "grinder", "--duration", "3", "--fs", "10000", "-o", &s]);
+    let o = havsim_within(
+        60,
+        &[
+            "synth",
+            "grinder",
+            "--duration",
+            "3",
+            "--fs",
+            "10000",
+            "-o",
+            &s,
+        ],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     s
 }
@@ -137,7 +155,10 @@ fn regression_dopri5_panic_on_a_stiff_glove_loses_the_batch() {
     let dir = tempfile::tempdir().unwrap();
     let wav = grinder(dir.path());
     let g = glove_file(dir.path(), "stiff", Some("1e6"), None);
-    let o = havsim_within(60, &["replay", &wav, "--glove", &g, "--integrator", "dopri5"]);
+    let o = havsim_within(
+        60,
+        &["replay", &wav, "--glove", &g, "--integrator", "dopri5"],
+    );
     fails_with(&o, &["stiff", "dopri5", "exact"]);
     let scen = dir.path().join("day.toml");
     std::fs::write(
@@ -162,18 +183,32 @@ sample_rate_hz = 10000
     let out = dir.path().join("out");
     let o = havsim_within(
         120,
-        &["batch", scen.to_str().unwrap(), "--out", out.to_str().unwrap()],
+        &[
+            "batch",
+            scen.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
     );
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{e}");
-    assert!(!e.contains("panicked") && e.contains("stiff") && e.contains("dopri5"), "{e}");
+    assert!(
+        !e.contains("panicked") && e.contains("stiff") && e.contains("dopri5"),
+        "{e}"
+    );
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
     let failures = json["failures"].as_array().unwrap();
     assert_eq!(failures.len(), 1, "{failures:?}");
     assert_eq!(failures[0]["glove"], "stiff");
     let tool = &json["tools"][0];
-    assert!(tool["results"].as_array().unwrap().iter().all(|r| r["glove"] == "bare"));
+    assert!(
+        tool["results"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|r| r["glove"] == "bare")
+    );
     for rk in tool["ranking"].as_array().unwrap() {
         assert_eq!(rk["gloves"], serde_json::json!(["bare"]), "{rk}");
     }
@@ -215,7 +250,9 @@ fn regression_tiny_wav_at_1_ghz_runs_76_s() {
     let o = havsim_within(10, &["replay", wav.to_str().unwrap(), "--scale", "1"]);
     fails_with(&o, &["Hz"]);
     let csv = dir.path().join("x.csv");
-    let rows: String = (0..2000).map(|k| format!("{}\n", (k % 7) as f64 - 3.0)).collect();
+    let rows: String = (0..2000)
+        .map(|k| format!("{}\n", (k % 7) as f64 - 3.0))
+        .collect();
     std::fs::write(&csv, format!("# sample_rate_hz = 1e200\nz\n{rows}")).unwrap();
     let o = havsim_within(10, &["replay", csv.to_str().unwrap()]);
     fails_with(&o, &["Hz"]);
@@ -227,7 +264,8 @@ fn chain_model(n: usize) -> String {
     );
     for i in 0..n {
         let site = if i == 0 { ", site = \"fingers\"" } else { "" };
-        t += &format!("  {{ name = \"z{i}\", kind = \"translation\", inertia = [\"m\"]{site} }},\n");
+        t +=
+            &format!("  {{ name = \"z{i}\", kind = \"translation\", inertia = [\"m\"]{site} }},\n");
     }
     t += "]\nelements = [\n  { name = \"e0\", k = \"k\", c = \"c\", deflection = { z0 = 1, z_hh = -1 } },\n";
     for i in 1..n {
@@ -246,13 +284,32 @@ fn regression_hundred_dof_model_runs_81_s() {
     let wav = grinder(dir.path());
     let big = dir.path().join("chain100.toml");
     std::fs::write(&big, chain_model(100)).unwrap();
-    let o = havsim_within(10, &["replay", &wav, "--model", big.to_str().unwrap(), "--glove", "bare"]);
+    let o = havsim_within(
+        10,
+        &[
+            "replay",
+            &wav,
+            "--model",
+            big.to_str().unwrap(),
+            "--glove",
+            "bare",
+        ],
+    );
     fails_with(&o, &["chain100.toml:", "100 coordinates", "40"]);
     let ok = dir.path().join("chain40.toml");
     std::fs::write(&ok, chain_model(40)).unwrap();
     let o = havsim_within(
         60,
-        &["replay", &wav, "--model", ok.to_str().unwrap(), "--glove", "bare", "--site", "fingers"],
+        &[
+            "replay",
+            &wav,
+            "--model",
+            ok.to_str().unwrap(),
+            "--glove",
+            "bare",
+            "--site",
+            "fingers",
+        ],
     );
     assert!(o.status.success(), "{}", stderr(&o));
 }
@@ -305,7 +362,15 @@ sample_rate_hz = 1e6
     )
     .unwrap();
     let out = dir.path().join("out");
-    let o = havsim_within(30, &["batch", scen.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let o = havsim_within(
+        30,
+        &[
+            "batch",
+            scen.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
     fails_with(&o, &["forever", "state updates"]);
 }
 
@@ -314,7 +379,15 @@ fn regression_glove_test_simulate_shows_no_warning() {
     // glove-test --simulate dropped the simulator's warnings (measured accuracy below 10 kHz)
     let o = havsim_within(
         60,
-        &["glove-test", "--glove", "air-bladder", "--simulate", "1", "--fs", "8000"],
+        &[
+            "glove-test",
+            "--glove",
+            "air-bladder",
+            "--simulate",
+            "1",
+            "--fs",
+            "8000",
+        ],
     );
     let e = stderr(&o);
     assert!(o.status.success(), "{e}");

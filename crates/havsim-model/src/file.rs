@@ -303,8 +303,12 @@ pub fn read_limited(path: &Path, limit: u64) -> Result<String, String> {
             limit / (1024 * 1024)
         ));
     }
-    String::from_utf8(bytes)
-        .map_err(|e| format!("not UTF-8 text (invalid byte at offset {}); save it as UTF-8", e.utf8_error().valid_up_to()))
+    String::from_utf8(bytes).map_err(|e| {
+        format!(
+            "not UTF-8 text (invalid byte at offset {}); save it as UTF-8",
+            e.utf8_error().valid_up_to()
+        )
+    })
 }
 
 fn read_text(path: &Path) -> Result<String, ModelError> {

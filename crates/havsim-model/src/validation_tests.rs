@@ -229,7 +229,8 @@ fn chain_model(n: usize) -> String {
     );
     for i in 0..n {
         let site = if i == 0 { ", site = \"fingers\"" } else { "" };
-        t += &format!("  {{ name = \"z{i}\", kind = \"translation\", inertia = [\"m\"]{site} }},\n");
+        t +=
+            &format!("  {{ name = \"z{i}\", kind = \"translation\", inertia = [\"m\"]{site} }},\n");
     }
     t += "]\nelements = [\n  { name = \"e0\", k = \"k\", c = \"c\", deflection = { z0 = 1, z_hh = -1 } },\n";
     for i in 1..n {
@@ -279,7 +280,11 @@ fn regression_absurd_parameter_magnitudes_hang_the_planner() {
 
 #[test]
 fn regression_absurd_deflection_coefficient() {
-    let text = MODEL.replacen("deflection = { z_f = 1, z_hh = -1 }", "deflection = { z_f = 1e300, z_hh = -1 }", 1);
+    let text = MODEL.replacen(
+        "deflection = { z_f = 1, z_hh = -1 }",
+        "deflection = { z_f = 1e300, z_hh = -1 }",
+        1,
+    );
     assert_ne!(text, MODEL);
     let e = model_err(&text);
     assert_eq!(e.line, Some(line_containing(&text, "1e300")), "{e}");
@@ -287,12 +292,17 @@ fn regression_absurd_deflection_coefficient() {
 
 #[test]
 fn regression_hundred_dof_model_takes_minutes() {
-    assert!(ModelFile::parse(&chain_model(crate::MAX_COORDINATES), "c.toml")
-        .and_then(|f| Model::build(&f, None))
-        .is_ok());
+    assert!(
+        ModelFile::parse(&chain_model(crate::MAX_COORDINATES), "c.toml")
+            .and_then(|f| Model::build(&f, None))
+            .is_ok()
+    );
     let text = chain_model(100);
     let e = model_err(&text);
-    assert!(e.message.contains("100 coordinates") && e.message.contains("40"), "{e}");
+    assert!(
+        e.message.contains("100 coordinates") && e.message.contains("40"),
+        "{e}"
+    );
     assert_eq!(e.line, Some(line_containing(&text, "\"z40\"")), "{e}");
 }
 

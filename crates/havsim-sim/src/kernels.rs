@@ -196,7 +196,8 @@ impl DopriKernel {
                     (Ok(_), Some(x)) => self.x.copy_from(x),
                     (Err(e), _) => self.failed = Some((self.sample, e.to_string())),
                     (Ok(_), None) => {
-                        self.failed = Some((self.sample, "no state at the end of the interval".into()))
+                        self.failed =
+                            Some((self.sample, "no state at the end of the interval".into()))
                     }
                 }
                 if self.failed.is_some() {

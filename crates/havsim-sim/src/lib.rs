@@ -282,7 +282,8 @@ fn plan_checked(
     };
     let plan = Plan::new(ss, fs, options.band_correction, &truth).map_err(numerical)?;
     let acc = plan.accuracy;
-    if !(acc.max_magnitude_error <= options.max_magnitude_error) {
+    let err = acc.max_magnitude_error;
+    if err.is_nan() || err > options.max_magnitude_error {
         let hint = if fs < FULL_ACCURACY_SAMPLE_RATE_HZ {
             "sample at 10 kHz or more (the W_h band reaches 1400 Hz)".to_string()
         } else {
@@ -303,19 +304,18 @@ fn plan_checked(
 /// Refuses Dopri5 on models it would need (nearly) forever for.
 fn check_dopri5(model: &Model, ss: &StateSpace, fs: f64) -> Result<(), SimError> {
     let n = ss.a.nrows();
-    let fastest = ss
-        .a
-        .clone()
-        .try_schur(f64::EPSILON, 1000 + 200 * n)
-        .map(|s| {
-            s.complex_eigenvalues()
-                .iter()
-                .map(|l| l.norm())
-                .fold(0.0, f64::max)
-        })
-        .unwrap_or(f64::INFINITY);
+    let fastest =
+        ss.a.clone()
+            .try_schur(f64::EPSILON, 1000 + 200 * n)
+            .map(|s| {
+                s.complex_eigenvalues()
+                    .iter()
+                    .map(|l| l.norm())
+                    .fold(0.0, f64::max)
+            })
+            .unwrap_or(f64::INFINITY);
     let stiffness = fastest / fs;
-    if !(stiffness <= DOPRI5_MAX_STIFFNESS) {
+    if stiffness.is_nan() || stiffness > DOPRI5_MAX_STIFFNESS {
         return Err(SimError::TooStiffForDopri5 {
             model: model.name.clone(),
             sample_rate_hz: fs,

@@ -56,7 +56,9 @@ fn null_vector(a: &DMatrix<f64>, lam: Complex<f64>) -> Option<DVector<Complex<f6
     v *= ph;
     let nv = v.norm();
     let v = v / Complex::new(nv, 0.0);
-    v.iter().all(|c| c.re.is_finite() && c.im.is_finite()).then_some(v)
+    v.iter()
+        .all(|c| c.re.is_finite() && c.im.is_finite())
+        .then_some(v)
 }
 
 impl ModalForm {
@@ -136,8 +138,8 @@ impl ModalForm {
             }
         }
         let recon = &w * &lam * &wi;
-        // written so that a NaN fails too
-        if !((&recon - &plan.phi).norm() <= 1e-9 * plan.phi.norm()) {
+        let miss = (&recon - &plan.phi).norm();
+        if miss.is_nan() || miss > 1e-9 * plan.phi.norm() {
             return None;
         }
         let g0 = &wi * &plan.gamma0;

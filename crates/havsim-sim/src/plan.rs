@@ -134,7 +134,10 @@ impl Plan {
         truth: &dyn Fn(f64) -> Option<Vec<Complex<f64>>>,
     ) -> Result<Plan, Reason> {
         if !(finite(&ss.a) && ss.b.iter().all(|v| v.is_finite()) && finite(&ss.c)) {
-            return Err("its state-space matrices are not finite (parameters too large or too small)".into());
+            return Err(
+                "its state-space matrices are not finite (parameters too large or too small)"
+                    .into(),
+            );
         }
         let t = 1.0 / sample_rate_hz;
         let (phi, q0, q1) = foh_matrices(&ss.a, t).ok_or_else(|| {
@@ -291,8 +294,9 @@ fn fit_correction(
         };
         let z = Complex::from_polar(1.0, 2.0 * std::f64::consts::PI * f / fs);
         let m = &q0c + &q1c * z;
-        let res = resolvent_times(phi, &ss.c, &m, z)
-            .ok_or_else(|| format!("its discrete system has a pole on the unit circle at {f:.1} Hz"))?;
+        let res = resolvent_times(phi, &ss.c, &m, z).ok_or_else(|| {
+            format!("its discrete system has a pole on the unit circle at {f:.1} Hz")
+        })?;
         let peak = truth.iter().map(|t| t.norm()).fold(0.0, f64::max);
         for si in 0..s {
             let sc = w / truth[si].norm().max(1e-6 * peak).max(1e-300);
@@ -323,7 +327,10 @@ fn fit_correction(
         lhs.column_mut(j).iter_mut().for_each(|v| *v /= sj);
     }
     if !finite(&lhs) || rhs.iter().any(|v| !v.is_finite()) {
-        return Err("the band-correction fit has non-finite terms (the model is too stiff or badly scaled)".into());
+        return Err(
+            "the band-correction fit has non-finite terms (the model is too stiff or badly scaled)"
+                .into(),
+        );
     }
     let svd = lhs
         .try_svd(true, true, f64::EPSILON, svd_iterations(nu))

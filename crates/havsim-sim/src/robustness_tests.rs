@@ -17,7 +17,9 @@ fn bounded<T: Send + 'static>(secs: u64, f: impl FnOnce() -> T + Send + 'static)
     });
     match rx.recv_timeout(Duration::from_secs(secs)) {
         Ok(v) => v,
-        Err(std::sync::mpsc::RecvTimeoutError::Timeout) => panic!("no answer within {secs} s: a hang"),
+        Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
+            panic!("no answer within {secs} s: a hang")
+        }
         Err(_) => panic!("the case panicked (see above)"),
     }
 }
@@ -27,8 +29,14 @@ fn with_value(text: &str, name: &str, value: &str) -> String {
     text.lines()
         .map(|l| {
             if l.split_whitespace().next() == Some(name) && l.contains("value") {
-                let unit = l.split("unit = \"").nth(1).and_then(|r| r.split('"').next());
-                format!("{name} = {{ value = {value}, unit = \"{}\" }}", unit.unwrap_or("kg"))
+                let unit = l
+                    .split("unit = \"")
+                    .nth(1)
+                    .and_then(|r| r.split('"').next());
+                format!(
+                    "{name} = {{ value = {value}, unit = \"{}\" }}",
+                    unit.unwrap_or("kg")
+                )
             } else {
                 l.to_string()
             }
@@ -51,9 +59,15 @@ fn glove(changes: &[(&str, &str)]) -> Result<Model, havsim_model::ModelError> {
 fn plan_and_run(m: &Model, fs: f64, integrator: Integrator) -> Result<(), SimError> {
     let sites = m.sites();
     let mut sim = Simulator::new(m, &sites, fs, integrator)?;
-    let secs = if integrator == Integrator::Dopri5 { 0.01 } else { 0.2 };
+    let secs = if integrator == Integrator::Dopri5 {
+        0.01
+    } else {
+        0.2
+    };
     let n = (secs * fs) as usize;
-    let u: Vec<f64> = (0..n).map(|k| ((k * 7919) % 1000) as f64 / 500.0 - 1.0).collect();
+    let u: Vec<f64> = (0..n)
+        .map(|k| ((k * 7919) % 1000) as f64 / 500.0 - 1.0)
+        .collect();
     let mut y = vec![0.0; sites.len() * n];
     sim.process(&u, &mut y);
     sim.status()?;
@@ -87,7 +101,11 @@ fn regression_stiff_glove_damping_gives_wrong_numbers() {
         let sites = m.sites();
         let fs = 10_000.0;
         let mut sim = Simulator::new(&m, &sites, fs, Integrator::Exact).unwrap();
-        assert!(sim.accuracy().max_magnitude_error < ACCURACY_TARGET, "{c}: {:?}", sim.accuracy());
+        assert!(
+            sim.accuracy().max_magnitude_error < ACCURACY_TARGET,
+            "{c}: {:?}",
+            sim.accuracy()
+        );
         // time domain: a steady 125 Hz sine (where the old plan was worst) at every site
         let f = 125.0;
         let n = 20_000;
@@ -99,7 +117,10 @@ fn regression_stiff_glove_damping_gives_wrong_numbers() {
         for (i, site) in sites.iter().enumerate() {
             let got = amplitude(&y[i * n..(i + 1) * n], fs, f, 8000);
             let want = m.transmissibility(*site, f).unwrap().norm();
-            assert!((got / want - 1.0).abs() < 0.005, "c = {c}, {site}: {got} vs {want}");
+            assert!(
+                (got / want - 1.0).abs() < 0.005,
+                "c = {c}, {site}: {got} vs {want}"
+            );
         }
     }
 }
@@ -131,7 +152,12 @@ fn regression_dopri5_panics_on_a_stiff_glove() {
     let m = glove(&[("c4", "1e6"), ("c5", "1e6")]).unwrap();
     plan_and_run(&m, 10_000.0, Integrator::Exact).unwrap();
     // and Dopri5 still runs the built-in gloves
-    plan_and_run(&Model::for_glove("gel-filled").unwrap(), 10_000.0, Integrator::Dopri5).unwrap();
+    plan_and_run(
+        &Model::for_glove("gel-filled").unwrap(),
+        10_000.0,
+        Integrator::Dopri5,
+    )
+    .unwrap();
 }
 
 #[test]
@@ -139,8 +165,10 @@ fn regression_sample_rate_1e200_hangs_in_svd() {
     let m = Model::for_glove("bare").unwrap();
     for fs in [1e200, 1e9, 1.1e6] {
         let m = m.clone();
-        let err = bounded(5, move || Simulator::new(&m, &m.sites(), fs, Integrator::Exact))
-            .unwrap_err();
+        let err = bounded(5, move || {
+            Simulator::new(&m, &m.sites(), fs, Integrator::Exact)
+        })
+        .unwrap_err();
         assert_eq!(err, SimError::SampleRateTooHigh { sample_rate_hz: fs });
     }
     let m2 = m.clone();
@@ -148,14 +176,25 @@ fn regression_sample_rate_1e200_hangs_in_svd() {
     assert!(err.to_string().contains("too high"), "{err}");
     // 1 MHz itself is planned
     let m2 = m.clone();
-    bounded(30, move || Simulator::new(&m2, &m2.sites(), 1e6, Integrator::Exact)).unwrap();
+    bounded(30, move || {
+        Simulator::new(&m2, &m2.sites(), 1e6, Integrator::Exact)
+    })
+    .unwrap();
     // the planner itself answers (an error) on absurd matrices instead of hanging
     let mut ss = m.state_space(&m.sites()).unwrap();
     ss.a[(8, 0)] = -1e300;
     let ss2 = ss.clone();
-    assert!(bounded(5, move || plan::Plan::new(&ss2, 1e200, true, &|f| ss2.freqresp(f))).is_err());
+    assert!(
+        bounded(5, move || plan::Plan::new(&ss2, 1e200, true, &|f| ss2
+            .freqresp(f)))
+        .is_err()
+    );
     ss.a[(8, 0)] = f64::NAN;
-    assert!(bounded(5, move || plan::Plan::new(&ss, 10_000.0, true, &|f| ss.freqresp(f))).is_err());
+    assert!(
+        bounded(5, move || plan::Plan::new(&ss, 10_000.0, true, &|f| ss
+            .freqresp(f)))
+        .is_err()
+    );
 }
 
 #[test]
@@ -187,7 +226,9 @@ fn magnitude() -> impl Strategy<Value = String> {
 }
 
 const GLOVE_PARAMS: [&str; 10] = ["m1", "m4", "m6", "c4", "c5", "c7", "k4", "k5", "k6", "k7"];
-const BODY_PARAMS: [&str; 10] = ["m_f", "m_tf", "m_p", "J_ua", "l_us", "h", "k1", "k_w", "c1", "c_rb"];
+const BODY_PARAMS: [&str; 10] = [
+    "m_f", "m_tf", "m_p", "J_ua", "l_us", "h", "k1", "k_w", "c1", "c_rb",
+];
 
 /// Whatever the magnitudes: an error, or a plan whose output is finite; each case bounded
 /// (10 s: cases take milliseconds, but the test machines are shared).
@@ -250,6 +291,6 @@ proptest! {
         let fs = 10f64.powf(e);
         let m = Model::for_glove(["bare", "air-bladder", "gel-filled"][g]).unwrap();
         let r = bounded(10, move || Simulator::new(&m, &m.sites(), fs, Integrator::Exact).map(|_| ()));
-        prop_assert!(r.is_ok() || fs < 5_000.0 || fs > MAX_SAMPLE_RATE_HZ, "{fs}: {r:?}");
+        prop_assert!(r.is_ok() || !(5_000.0..=MAX_SAMPLE_RATE_HZ).contains(&fs), "{fs}: {r:?}");
     }
 }

@@ -209,9 +209,9 @@ fn run_on_current_pool(
                 ),
                 ToolSource::File { .. } => Ok(()),
             };
-            let r = r.and_then(|_| open_source(tool)).and_then(|mut src| {
-                replay(&mut src, std::slice::from_ref(&models[m]), &opts)
-            });
+            let r = r
+                .and_then(|_| open_source(tool))
+                .and_then(|mut src| replay(&mut src, std::slice::from_ref(&models[m]), &opts));
             progress(
                 done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1,
                 total,

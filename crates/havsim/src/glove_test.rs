@@ -213,9 +213,9 @@ mod tests {
         let m = load_models(None, &["air-bladder".into()]).unwrap();
         let (_, warnings) = glove_test_simulated(&m, 2.0, 8_000.0, 1, Integrator::Exact).unwrap();
         assert!(
-            warnings
-                .iter()
-                .any(|w| w.contains("air-bladder") && w.contains("below 10 kHz") && w.contains('%')),
+            warnings.iter().any(|w| w.contains("air-bladder")
+                && w.contains("below 10 kHz")
+                && w.contains('%')),
             "{warnings:?}"
         );
     }

@@ -681,7 +681,7 @@ pub fn replay(
 /// [`MAX_WORK`], with the estimate in the message.
 pub fn check_work(source: &str, frames: f64, states: usize) -> Result<(), JobError> {
     let work = frames * (states.max(1) as f64);
-    if !(work <= MAX_WORK) {
+    if work.is_nan() || work > MAX_WORK {
         return Err(JobError::Invalid(format!(
             "{source}: {frames:.3e} frames x {states} model states = {work:.2e} state updates, more than the {MAX_WORK:.0e} one run may take (~25 min of one core); shorten the signal or run fewer gloves"
         )));
@@ -1060,8 +1060,12 @@ mod tests {
         assert!(t.elapsed().as_secs_f64() < 20.0);
         // with models, the planner refuses the rate
         let mut src = one_axis(1e9, vec![10.0; 200]);
-        let e = replay(&mut src, &load_models(None, &[]).unwrap(), &ReplayOptions::default())
-            .unwrap_err();
+        let e = replay(
+            &mut src,
+            &load_models(None, &[]).unwrap(),
+            &ReplayOptions::default(),
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("too high"), "{e}");
     }
 
@@ -1070,8 +1074,12 @@ mod tests {
         // a signal whose square overflows gave a_w = inf and NaN ratios, reported as results
         let data: Vec<f64> = multisine(1.0, &[(125.0, 1e300)]);
         let mut src = one_axis(FS, data);
-        let e = replay(&mut src, &load_models(None, &["bare".into()]).unwrap(), &ReplayOptions::default())
-            .unwrap_err();
+        let e = replay(
+            &mut src,
+            &load_models(None, &["bare".into()]).unwrap(),
+            &ReplayOptions::default(),
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("not a finite number"), "{e}");
     }
 
@@ -1095,13 +1103,23 @@ mod tests {
         };
         let r = replay(&mut src, &models, &opts).unwrap();
         assert!(
-            r.signal.warnings.iter().all(|w| !w.contains("same results")),
+            r.signal
+                .warnings
+                .iter()
+                .all(|w| !w.contains("same results")),
             "{:?}",
             r.signal.warnings
         );
         let fingers = r.results.iter().find(|x| x.site == "fingers").unwrap();
         let want = 4.0 * analog_magnitude(Weighting::Wh, 125.0) / 2f64.sqrt()
-            * models[0].transmissibility(Site::Fingers, 125.0).unwrap().norm();
-        assert!((fingers.a_w_rms / want - 1.0).abs() < 0.01, "{} vs {want}", fingers.a_w_rms);
+            * models[0]
+                .transmissibility(Site::Fingers, 125.0)
+                .unwrap()
+                .norm();
+        assert!(
+            (fingers.a_w_rms / want - 1.0).abs() < 0.01,
+            "{} vs {want}",
+            fingers.a_w_rms
+        );
     }
 }
