@@ -203,15 +203,22 @@ pub fn plausibility_warning(what: &str, a_hv: f64, units: Units) -> Option<Strin
 }
 
 /// One sentence: A(8), what it means against the EAV and ELV, and when such work reaches them.
-fn verdict(a8: f64, time_to_eav_h: f64, time_to_elv_h: f64, missing: &[String]) -> String {
+fn verdict(
+    a8: f64,
+    total_h: f64,
+    time_to_eav_h: f64,
+    time_to_elv_h: f64,
+    missing: &[String],
+) -> String {
     let a = format!("A(8) {:.2} m/s²", a8);
+    let today = format!("today {}", duration_text(total_h));
     let mut s = match ExposureBand::of(a8) {
         ExposureBand::BelowEav => format!(
-            "{a}: below the action value (2.5 m/s²); the action value is reached after {} of such work",
+            "{a}: below the action value (2.5 m/s²); the action value is reached after {} of such work ({today})",
             duration_text(time_to_eav_h)
         ),
         ExposureBand::EavReached => format!(
-            "{a}: the action value is {}; the limit value is reached after {} of such work",
+            "{a}: the action value is {}; the limit value is reached after {} of such work ({today})",
             if iso::a8_as_reported(a8) == iso::EAV {
                 "reached"
             } else {
@@ -223,7 +230,7 @@ fn verdict(a8: f64, time_to_eav_h: f64, time_to_elv_h: f64, missing: &[String]) 
             "{a}: at the limit value (5 m/s²), which must not be exceeded: any more of such work exceeds it"
         ),
         ExposureBand::ElvExceeded => format!(
-            "{a}: the limit value is exceeded; it is reached after {} of such work",
+            "{a}: the limit value is exceeded; it is reached after {} of such work ({today})",
             duration_text(time_to_elv_h)
         ),
     };
@@ -281,6 +288,14 @@ fn assess(tools: Vec<Evaluated>, missing: Vec<String>) -> Result<ExposureReport,
             )));
         }
         let tool = ToolExposure::new(t.name.clone(), a_hv, t.duration_h)?;
+        // times to the EAV and ELV are 8 h·(limit/a_hv)²: JSON has no infinity
+        if !iso::time_to_eav_h(a_hv).is_finite() {
+            return Err(JobError::Invalid(format!(
+                "tool '{}': a_hv {} m/s² is too small to give an exposure; check the value and its units",
+                t.name,
+                num(a_hv)
+            )));
+        }
         if !tool.points().is_finite() {
             return Err(JobError::Invalid(format!(
                 "tool '{}': a_hv {} m/s² is too large to give an exposure; check the value and its units",
@@ -325,7 +340,7 @@ fn assess(tools: Vec<Evaluated>, missing: Vec<String>) -> Result<ExposureReport,
         band: day.band().label().to_string(),
         time_to_eav_h,
         time_to_elv_h,
-        verdict: verdict(a8, time_to_eav_h, time_to_elv_h, &missing),
+        verdict: verdict(a8, total, time_to_eav_h, time_to_elv_h, &missing),
         years_to_blanching: iso::years_to_blanching_checked(a8),
         blanching: blanching_text(a8),
         missing_tools: missing,
@@ -565,6 +580,9 @@ mod tests {
         let specs = [ToolSpec::parse("x=1e200@1h").unwrap()];
         let e = daily_exposure(&specs, &ReadOptions::default(), 0.0).unwrap_err();
         assert!(e.to_string().contains("too large"), "{e}");
+        let specs = [ToolSpec::parse("x=1e-200@1h").unwrap()];
+        let e = daily_exposure(&specs, &ReadOptions::default(), 0.0).unwrap_err();
+        assert!(e.to_string().contains("too small") && e.to_string().contains("1.00e-200"), "{e}");
         let specs: Vec<ToolSpec> = ["a=3@1h", "a=4@1h"]
             .iter()
             .map(|t| ToolSpec::parse(t).unwrap())
