@@ -48,8 +48,9 @@ pub enum IsoError {
     },
     /// The tools of one day add up to more than 24 h.
     #[error(
-        "the exposure durations add up to {total_h} h, more than the 24 h of a day: check the \
-         units (hours, not minutes) or split the data into separate days"
+        "the exposure durations add up to {}, more than the 24 h of a day: check the \
+         units (hours, not minutes) or split the data into separate days",
+        crate::exposure::hours_text(*total_h)
     )]
     DayTooLong {
         /// Sum of the durations, hours.

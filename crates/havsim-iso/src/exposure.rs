@@ -90,6 +90,29 @@ pub fn elv_exceeded(a8: f64) -> bool {
     a8_as_reported(a8) > ELV
 }
 
+/// Hours as people read them in messages: `24 h 0.1 s`, `1 h 30 min`, `45 min 10 s`; never
+/// `24.000027777777778 h`. Seconds are rounded to 1 ms.
+pub fn hours_text(h: f64) -> String {
+    if !h.is_finite() || !(0.0..1e6).contains(&h) {
+        return format!("{h:.3e} h");
+    }
+    let ms = (h * 3.6e6).round() as u64;
+    let (hh, rest) = (ms / 3_600_000, ms % 3_600_000);
+    let (mm, rest) = (rest / 60_000, rest % 60_000);
+    let mut parts = Vec::new();
+    if hh > 0 {
+        parts.push(format!("{hh} h"));
+    }
+    if mm > 0 {
+        parts.push(format!("{mm} min"));
+    }
+    if rest > 0 || parts.is_empty() {
+        let s = format!("{:.3}", rest as f64 / 1000.0);
+        parts.push(format!("{} s", s.trim_end_matches('0').trim_end_matches('.')));
+    }
+    parts.join(" ")
+}
+
 /// Parses a duration such as `"2h"`, `"45m"`, `"45min"`, `"1.5h"`, `"1h30m"`, `"90s"`,
 /// `"1h 30m 15s"` into hours.
 ///

@@ -185,6 +185,16 @@ fn regression_exactly_5_is_at_the_limit_not_above() {
 }
 
 #[test]
+fn regression_day_too_long_message_has_no_long_decimals() {
+    let e = DailyExposure::from_pairs(&[(3.0, 20.0), (3.0, 4.0 + 0.1 / 3600.0)]).unwrap_err();
+    let msg = e.to_string();
+    assert!(msg.contains("add up to 24 h 0.1 s,"), "{msg}");
+    assert_eq!(hours_text(1.5), "1 h 30 min");
+    assert_eq!(hours_text(0.0), "0 s");
+    assert_eq!(hours_text(25.0), "25 h");
+}
+
+#[test]
 fn regression_annex_c_years_only_inside_its_range() {
     assert!(years_to_blanching_checked(1.5).is_none());
     assert!(years_to_blanching_checked(25.0).is_none());

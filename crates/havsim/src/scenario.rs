@@ -288,8 +288,9 @@ impl Scenario {
                 return Err(err(
                     Some(dline),
                     format!(
-                        "tool '{}', key 'duration': {duration_h} h is longer than a day",
-                        t.name
+                        "tool '{}', key 'duration': {} is longer than a day",
+                        t.name,
+                        havsim_iso::exposure::hours_text(duration_h)
                     ),
                 ));
             }
@@ -537,6 +538,9 @@ mod tests {
                 .1
                 .contains("longer than a day")
         );
+        // regression: "24.000277777777778 h" in the message
+        let e = err_at(&WORKSHOP.replace("duration = \"2h\"", "duration = \"24h 1s\"")).1;
+        assert!(e.contains("'duration': 24 h 1 s is longer"), "{e}");
     }
 
     #[test]
