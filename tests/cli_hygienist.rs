@@ -49,7 +49,10 @@ fn json(args: &[&str]) -> serde_json::Value {
 fn regression_exposure_json_says_reached_and_exceeded_as_the_directive_does() {
     let v = json(&["exposure", "--tool", "breaker=5@8h", "--format", "json"]);
     assert_eq!(v["eav_reached"], true);
-    assert_eq!(v["elv_exceeded"], false, "exactly 5.00 is at the limit, not above");
+    assert_eq!(
+        v["elv_exceeded"], false,
+        "exactly 5.00 is at the limit, not above"
+    );
     assert_eq!(v["band"], "at ELV");
     assert!(v.get("exceeds_eav").is_none() && v.get("exceeds_elv").is_none());
     let v = json(&[
@@ -59,7 +62,12 @@ fn regression_exposure_json_says_reached_and_exceeded_as_the_directive_does() {
     assert_eq!(v["eav_reached"], true);
     assert_eq!(v["elv_exceeded"], false);
     assert_eq!(v["band"], "EAV reached");
-    assert!(v["verdict"].as_str().unwrap().contains("the action value is exceeded"));
+    assert!(
+        v["verdict"]
+            .as_str()
+            .unwrap()
+            .contains("the action value is exceeded")
+    );
     for t in v["tools"].as_array().unwrap() {
         for k in ["points", "time_to_eav_h", "time_to_elv_h"] {
             assert!(t[k].is_number(), "{k}: {t}");
@@ -75,8 +83,15 @@ fn regression_exposure_json_says_reached_and_exceeded_as_the_directive_does() {
 #[test]
 fn regression_exposure_csv_ends_with_the_day_at_full_precision() {
     let out = ok(&[
-        "exposure", "--tool", "saw=4.6@2h", "--tool", "trimmer=6.0@1h", "--tool",
-        "other=3.6@2h", "--format", "csv",
+        "exposure",
+        "--tool",
+        "saw=4.6@2h",
+        "--tool",
+        "trimmer=6.0@1h",
+        "--tool",
+        "other=3.6@2h",
+        "--format",
+        "csv",
     ]);
     let lines: Vec<&str> = out.lines().collect();
     assert_eq!(lines.len(), 1 + 3 + 1, "{out}");
@@ -85,7 +100,10 @@ fn regression_exposure_csv_ends_with_the_day_at_full_precision() {
     assert_eq!(day[0], "day");
     let a8: f64 = day[3].parse().unwrap();
     let want = ((4.6f64.powi(2) * 2.0 + 36.0 + 3.6f64.powi(2) * 2.0) / 8.0).sqrt();
-    assert!((a8 - want).abs() < 1e-12, "{a8} vs {want}: not full precision");
+    assert!(
+        (a8 - want).abs() < 1e-12,
+        "{a8} vs {want}: not full precision"
+    );
     assert_eq!(&day[7..], ["true", "false", "EAV reached"]);
     // times are numbers of hours, not 1h51m
     let saw: Vec<&str> = lines[1].split(',').collect();
@@ -113,20 +131,42 @@ fn exposure_takes_units_per_tool_and_warns_about_implausible_ones() {
     let dir = tempfile::tempdir().unwrap();
     let f = dir.path().join("g.wav");
     ok(&[
-        "synth", "grinder", "--duration", "2", "--fs", "10000", "--ahv", "0.2", "-o",
+        "synth",
+        "grinder",
+        "--duration",
+        "2",
+        "--fs",
+        "10000",
+        "--ahv",
+        "0.2",
+        "-o",
         f.to_str().unwrap(),
     ]);
     let f = f.to_str().unwrap();
     // read as m/s²: 0.2 m/s², implausibly low, and the warning says what g would give
-    let o = havsim(&["exposure", "--tool", &format!("logger={f}@2h"), "--format", "json"]);
+    let o = havsim(&[
+        "exposure",
+        "--tool",
+        &format!("logger={f}@2h"),
+        "--format",
+        "json",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
     assert!((v["tools"][0]["a_hv"].as_f64().unwrap() - 0.2).abs() < 0.01);
     let e = stderr(&o);
-    assert!(e.contains("check the units") && e.contains("in g would be 1.96"), "{e}");
+    assert!(
+        e.contains("check the units") && e.contains("in g would be 1.96"),
+        "{e}"
+    );
     // the same file in g, for this tool only
     let o = havsim(&[
-        "exposure", "--tool", &format!("logger={f}:g@2h"), "--tool", "other=3@1h", "--format",
+        "exposure",
+        "--tool",
+        &format!("logger={f}:g@2h"),
+        "--tool",
+        "other=3@1h",
+        "--format",
         "json",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -143,9 +183,15 @@ fn regression_annex_c_years_only_inside_the_range_it_covers() {
     let v = json(&["exposure", "--tool", "a=1@2h", "--format", "json"]);
     assert!(v["years_to_blanching"].is_null());
     let t = ok(&["exposure", "--tool", "a=1@2h"]);
-    assert!(t.contains("outside the 2–20 m/s²") && !t.contains("years of such days"), "{t}");
+    assert!(
+        t.contains("outside the 2–20 m/s²") && !t.contains("years of such days"),
+        "{t}"
+    );
     let t = ok(&["exposure", "--tool", "a=5@3h"]);
-    assert!(t.contains("years of such days") && t.contains("covers A(8) 2–20 m/s²"), "{t}");
+    assert!(
+        t.contains("years of such days") && t.contains("covers A(8) 2–20 m/s²"),
+        "{t}"
+    );
 }
 
 /// A 2-s tri-axial CSV at 10 kHz: 80 Hz sines of peak 2, 3 and 6 m/s² on x, y, z.
@@ -167,7 +213,10 @@ fn assert_same(a: &serde_json::Value, b: &serde_json::Value, at: &str) {
     match (a, b) {
         (Number(x), Number(y)) => {
             let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
-            assert!((x - y).abs() <= 1e-12 * x.abs().max(y.abs()), "{at}: {x} vs {y}");
+            assert!(
+                (x - y).abs() <= 1e-12 * x.abs().max(y.abs()),
+                "{at}: {x} vs {y}"
+            );
         }
         (Array(x), Array(y)) => {
             assert_eq!(x.len(), y.len(), "{at}");
@@ -200,12 +249,25 @@ fn regression_triaxial_axes_in_replay_table_and_csv() {
     let f = triaxial_csv(dir.path());
     let f = f.to_str().unwrap();
     let table = ok(&["replay", f, "--glove", "bare", "--settle", "0.5"]);
-    assert!(table.contains("handle axes: a_hw,x = ") && table.contains("a_hw,z = "), "{table}");
-    let csv = ok(&["replay", f, "--glove", "bare", "--settle", "0.5", "--format", "csv"]);
+    assert!(
+        table.contains("handle axes: a_hw,x = ") && table.contains("a_hw,z = "),
+        "{table}"
+    );
+    let csv = ok(&[
+        "replay", f, "--glove", "bare", "--settle", "0.5", "--format", "csv",
+    ]);
     let mut lines = csv.lines();
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let col = |n: &str| head.iter().position(|h| *h == n).unwrap_or_else(|| panic!("{n}: {head:?}"));
-    let handle: Vec<&str> = lines.find(|l| l.contains(",handle,")).unwrap().split(',').collect();
+    let col = |n: &str| {
+        head.iter()
+            .position(|h| *h == n)
+            .unwrap_or_else(|| panic!("{n}: {head:?}"))
+    };
+    let handle: Vec<&str> = lines
+        .find(|l| l.contains(",handle,"))
+        .unwrap()
+        .split(',')
+        .collect();
     let ax: Vec<f64> = ["a_hw_x", "a_hw_y", "a_hw_z"]
         .iter()
         .map(|n| handle[col(n)].parse().unwrap())
@@ -247,7 +309,12 @@ signal = "{}"
         ),
     );
     let out = dir.path().join("out");
-    let o = havsim(&["batch", scen.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let o = havsim(&[
+        "batch",
+        scen.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = stdout(&o);
     let v: serde_json::Value =
@@ -258,7 +325,14 @@ signal = "{}"
         .as_array()
         .unwrap()
         .iter()
-        .map(|t| format!("{}={}@{}h", t["name"].as_str().unwrap(), t["a_hv"], t["duration_h"]))
+        .map(|t| {
+            format!(
+                "{}={}@{}h",
+                t["name"].as_str().unwrap(),
+                t["a_hv"],
+                t["duration_h"]
+            )
+        })
         .collect();
     let mut args = vec!["exposure", "--format", "json"];
     for t in &tools {
@@ -266,7 +340,14 @@ signal = "{}"
     }
     let want = json(&args);
     assert_same(e, &want, "exposure");
-    for k in ["a8", "points", "eav_reached", "elv_exceeded", "band", "verdict"] {
+    for k in [
+        "a8",
+        "points",
+        "eav_reached",
+        "elv_exceeded",
+        "band",
+        "verdict",
+    ] {
         assert!(!e[k].is_null(), "{k}");
     }
     let verdict = e["verdict"].as_str().unwrap();
@@ -277,7 +358,13 @@ signal = "{}"
     // tri-axial: per-axis values in the table and the CSV
     assert!(text.contains("a_hw,x = "), "{text}");
     let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
-    assert!(csv.lines().next().unwrap().ends_with("a_hw_x,a_hw_y,a_hw_z,a_hv"), "{csv}");
+    assert!(
+        csv.lines()
+            .next()
+            .unwrap()
+            .ends_with("a_hw_x,a_hw_y,a_hw_z,a_hv"),
+        "{csv}"
+    );
 }
 
 #[test]
@@ -304,7 +391,11 @@ sample_rate_hz = 10000
     assert!(o.status.success(), "{}", stderr(&o));
     let want = Path::new("results").join("night-shift");
     assert!(dir.path().join(&want).join("results.json").exists());
-    assert!(stderr(&o).contains(&want.display().to_string()), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(&want.display().to_string()),
+        "{}",
+        stderr(&o)
+    );
 }
 
 /// README.md's ```text block after "$ havsim batch scenarios/workshop.toml".
@@ -318,10 +409,16 @@ fn readme_batch_block(readme: &str) -> Option<String> {
 #[test]
 fn readme_batch_output_is_what_the_program_prints() {
     let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
-    let block = readme_batch_block(&readme)
-        .expect("README.md has a ```text block starting with `$ havsim batch scenarios/workshop.toml`");
+    let block = readme_batch_block(&readme).expect(
+        "README.md has a ```text block starting with `$ havsim batch scenarios/workshop.toml`",
+    );
     let dir = tempfile::tempdir().unwrap();
-    let got = ok(&["batch", "scenarios/workshop.toml", "--out", dir.path().to_str().unwrap()]);
+    let got = ok(&[
+        "batch",
+        "scenarios/workshop.toml",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
     let got = got.trim_end();
     if block.trim_end() != got {
         let actual = Path::new(env!("CARGO_TARGET_TMPDIR")).join("README-batch.txt");
@@ -350,9 +447,18 @@ fn readme_batch_output_is_what_the_program_prints() {
 fn hygienists_page_example_is_what_the_program_prints() {
     let page = std::fs::read_to_string(root().join("docs/hygienists.md")).unwrap();
     let cmd = "$ havsim exposure --tool grinder=4.0@2h --tool drill=9.0@1h\n";
-    let start = page.find(cmd).expect("docs/hygienists.md shows the exposure example") + cmd.len();
+    let start = page
+        .find(cmd)
+        .expect("docs/hygienists.md shows the exposure example")
+        + cmd.len();
     let block = &page[start..start + page[start..].find("\n```").unwrap()];
-    let got = ok(&["exposure", "--tool", "grinder=4.0@2h", "--tool", "drill=9.0@1h"]);
+    let got = ok(&[
+        "exposure",
+        "--tool",
+        "grinder=4.0@2h",
+        "--tool",
+        "drill=9.0@1h",
+    ]);
     assert_eq!(
         block,
         got.trim_end(),
@@ -361,23 +467,48 @@ fn hygienists_page_example_is_what_the_program_prints() {
 }
 
 const COMMANDS: &[&str] = &[
-    "transmissibility", "model", "replay", "simulate", "synth", "exposure", "glove-test", "batch",
-    "glove", "docs",
+    "transmissibility",
+    "model",
+    "replay",
+    "simulate",
+    "synth",
+    "exposure",
+    "glove-test",
+    "batch",
+    "glove",
+    "docs",
 ];
 
 #[test]
 fn regression_every_help_has_examples_and_names_docs_an_installed_binary_has() {
     let top = ok(&["--help"]);
-    assert!(top.contains("EXAMPLES:") && top.contains("havsim docs"), "{top}");
+    assert!(
+        top.contains("EXAMPLES:") && top.contains("havsim docs"),
+        "{top}"
+    );
     for c in COMMANDS {
         let h = ok(&[c, "--help"]);
-        assert!(h.contains("EXAMPLES:\n  havsim "), "{c} --help has no EXAMPLES: {h}");
+        assert!(
+            h.contains("EXAMPLES:\n  havsim "),
+            "{c} --help has no EXAMPLES: {h}"
+        );
         // an installed binary has no docs/ folder: help names `havsim docs NAME` topics
-        for file in ["docs/", "README", "iso.md", "model.md", "signals.md", "outputs.md", "simulation.md"] {
+        for file in [
+            "docs/",
+            "README",
+            "iso.md",
+            "model.md",
+            "signals.md",
+            "outputs.md",
+            "simulation.md",
+        ] {
             assert!(!h.contains(file), "{c} --help cites {file}: {h}");
         }
         for topic in h.split("havsim docs ").skip(1) {
-            let name: String = topic.chars().take_while(|c| c.is_ascii_alphanumeric()).collect();
+            let name: String = topic
+                .chars()
+                .take_while(|c| c.is_ascii_alphanumeric())
+                .collect();
             if !name.is_empty() {
                 ok(&["docs", &name]);
             }
@@ -395,24 +526,53 @@ fn regression_simulate_help_says_bare_by_default_as_it_runs() {
     assert!(!h.contains("none means bare and both"), "{h}");
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("s.csv");
-    let o = havsim(&["simulate", "signals/grinder.wav", "-o", out.to_str().unwrap()]);
+    let o = havsim(&[
+        "simulate",
+        "signals/grinder.wav",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let head = std::fs::read_to_string(&out).unwrap();
-    let head = head.lines().find(|l| !l.starts_with('#')).unwrap().to_string();
-    assert!(!head.contains("air-bladder") && !head.contains("gel-filled"), "{head}");
+    let head = head
+        .lines()
+        .find(|l| !l.starts_with('#'))
+        .unwrap()
+        .to_string();
+    assert!(
+        !head.contains("air-bladder") && !head.contains("gel-filled"),
+        "{head}"
+    );
 }
 
 #[test]
 fn docs_are_built_in() {
     let list = ok(&["docs"]);
-    for t in ["hygienists", "outputs", "scenarios", "signals", "model", "iso"] {
+    for t in [
+        "hygienists",
+        "outputs",
+        "scenarios",
+        "signals",
+        "model",
+        "iso",
+    ] {
         assert!(list.contains(t), "{list}");
     }
     let page = ok(&["docs", "hygienists"]);
-    assert_eq!(page, std::fs::read_to_string(root().join("docs/hygienists.md")).unwrap());
+    assert_eq!(
+        page,
+        std::fs::read_to_string(root().join("docs/hygienists.md")).unwrap()
+    );
     assert!(fails(&["docs", "nonsense"]).contains("hygienists"));
     // no page of the docs cites files the repository does not have
-    for t in ["iso", "signals", "simulation", "model", "outputs", "hygienists"] {
+    for t in [
+        "iso",
+        "signals",
+        "simulation",
+        "model",
+        "outputs",
+        "hygienists",
+    ] {
         assert!(!ok(&["docs", t]).contains("shared/spec"), "{t}");
     }
 }
@@ -424,12 +584,24 @@ fn glove_and_model_templates_load_as_they_are() {
     std::fs::write(&g, ok(&["glove", "template"])).unwrap();
     let g = g.to_str().unwrap();
     let v = json(&[
-        "transmissibility", "--glove", "air-bladder", "--glove", g, "--freq", "145", "--site",
-        "palm", "--format", "json",
+        "transmissibility",
+        "--glove",
+        "air-bladder",
+        "--glove",
+        g,
+        "--freq",
+        "145",
+        "--site",
+        "palm",
+        "--format",
+        "json",
     ]);
     // the template is the air-bladder glove written in g and kN/m: the same response
     let rows = v["results"].as_array().unwrap_or_else(|| panic!("{v}"));
-    let mags: Vec<f64> = rows.iter().map(|r| r["magnitude"].as_f64().unwrap()).collect();
+    let mags: Vec<f64> = rows
+        .iter()
+        .map(|r| r["magnitude"].as_f64().unwrap())
+        .collect();
     assert_eq!(mags.len(), 2, "{v}");
     assert!((mags[0] - mags[1]).abs() < 1e-9 * mags[0], "{mags:?}");
     let m = dir.path().join("my-arm.toml");
@@ -438,8 +610,10 @@ fn glove_and_model_templates_load_as_they_are() {
     std::fs::write(&m, text).unwrap();
     let a = ok(&["model", "--format", "json"]);
     let b = ok(&["model", "--model", m.to_str().unwrap(), "--format", "json"]);
-    let (a, b): (serde_json::Value, serde_json::Value) =
-        (serde_json::from_str(&a).unwrap(), serde_json::from_str(&b).unwrap());
+    let (a, b): (serde_json::Value, serde_json::Value) = (
+        serde_json::from_str(&a).unwrap(),
+        serde_json::from_str(&b).unwrap(),
+    );
     assert_eq!(a["undamped_modes"], b["undamped_modes"]);
 }
 
@@ -451,7 +625,11 @@ fn regression_glove_file_type_errors_name_no_rust_types() {
     std::fs::write(&g, template.replace("value = 57,", "value = \"57\",")).unwrap();
     let e = fails(&["model", "--glove", g.to_str().unwrap()]);
     assert!(e.contains("expected a number") && !e.contains("f64"), "{e}");
-    std::fs::write(&g, template.replace("k7 = { value = 923,     unit = \"N/m\" }", "k7 = 923")).unwrap();
+    std::fs::write(
+        &g,
+        template.replace("k7 = { value = 923,     unit = \"N/m\" }", "k7 = 923"),
+    )
+    .unwrap();
     let e = fails(&["model", "--glove", g.to_str().unwrap()]);
     assert!(!e.contains("Raw") && !e.contains("struct"), "{e}");
 }
@@ -478,8 +656,15 @@ fn regression_cargo_install_from_the_root_builds_the_cli() {
     let cli_toml = std::fs::read_to_string(root().join("crates/havsim-cli/Cargo.toml")).unwrap();
     // the root is a package whose one binary is the CLI's main.rs, not built by `cargo test`
     let bin = toml_section(&root_toml, "[[bin]]");
-    for want in ["name = \"havsim\"", "path = \"crates/havsim-cli/src/main.rs\"", "test = false"] {
-        assert!(bin.iter().any(|l| l == want), "root Cargo.toml [[bin]] lacks {want}: {bin:?}");
+    for want in [
+        "name = \"havsim\"",
+        "path = \"crates/havsim-cli/src/main.rs\"",
+        "test = false",
+    ] {
+        assert!(
+            bin.iter().any(|l| l == want),
+            "root Cargo.toml [[bin]] lacks {want}: {bin:?}"
+        );
     }
     assert!(root().join("crates/havsim-cli/src/main.rs").exists());
     assert_eq!(
@@ -489,7 +674,9 @@ fn regression_cargo_install_from_the_root_builds_the_cli() {
     );
     // and the README says how to install before it first shows a havsim command
     let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
-    let install = readme.find("cargo install --path .").expect("README says how to install");
+    let install = readme
+        .find("cargo install --path .")
+        .expect("README says how to install");
     // a command: in backticks, or a line of a code block (the prose above them says "havsim ...")
     let code = readme.find("```").unwrap();
     let first_use = ["`havsim ", "$ havsim "]
@@ -498,7 +685,10 @@ fn regression_cargo_install_from_the_root_builds_the_cli() {
         .chain(readme[code..].find("\nhavsim ").map(|i| i + code))
         .min()
         .unwrap();
-    assert!(install < first_use, "README shows a havsim command before saying how to install it");
+    assert!(
+        install < first_use,
+        "README shows a havsim command before saying how to install it"
+    );
 }
 
 #[test]
@@ -506,7 +696,15 @@ fn scenario_units_per_tool_reach_the_days_exposure() {
     let dir = tempfile::tempdir().unwrap();
     let f = dir.path().join("low.wav");
     ok(&[
-        "synth", "grinder", "--duration", "2", "--fs", "10000", "--ahv", "0.2", "-o",
+        "synth",
+        "grinder",
+        "--duration",
+        "2",
+        "--fs",
+        "10000",
+        "--ahv",
+        "0.2",
+        "-o",
         f.to_str().unwrap(),
     ]);
     let day = |units: &str| {
@@ -518,12 +716,20 @@ fn scenario_units_per_tool_reach_the_days_exposure() {
             ),
         );
         let out = dir.path().join(format!("out-{}", units.replace('/', "")));
-        let o = havsim(&["batch", scen.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+        let o = havsim(&[
+            "batch",
+            scen.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
         assert!(o.status.success(), "{}", stderr(&o));
         let v: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap())
                 .unwrap();
-        (v["exposure"]["tools"][0]["a_hv"].as_f64().unwrap(), stderr(&o))
+        (
+            v["exposure"]["tools"][0]["a_hv"].as_f64().unwrap(),
+            stderr(&o),
+        )
     };
     let (a_ms2, warn_ms2) = day("m/s2");
     let (a_g, warn_g) = day("g");

@@ -108,7 +108,10 @@ pub fn hours_text(h: f64) -> String {
     }
     if rest > 0 || parts.is_empty() {
         let s = format!("{:.3}", rest as f64 / 1000.0);
-        parts.push(format!("{} s", s.trim_end_matches('0').trim_end_matches('.')));
+        parts.push(format!(
+            "{} s",
+            s.trim_end_matches('0').trim_end_matches('.')
+        ));
     }
     parts.join(" ")
 }

@@ -179,7 +179,10 @@ fn regression_exactly_5_is_at_the_limit_not_above() {
     // the action value is reached at exactly 2.5, also through float noise
     let a = 2.5 * 1.3;
     let t = time_to_eav_h(a);
-    assert_eq!(ExposureBand::of(partial_exposure(a, t)), ExposureBand::EavReached);
+    assert_eq!(
+        ExposureBand::of(partial_exposure(a, t)),
+        ExposureBand::EavReached
+    );
     assert_eq!(ExposureBand::of(2.494), ExposureBand::BelowEav);
     assert_eq!(ExposureBand::ElvExceeded.label(), "ELV exceeded");
 }

@@ -609,11 +609,26 @@ mod plain_message_tests {
     #[test]
     fn regression_toml_type_errors_name_no_rust_types() {
         for (raw, want) in [
-            ("invalid type: string \"57\", expected f64", "invalid type: string \"57\", expected a number"),
-            ("invalid type: integer `5`, expected struct RawParameter", "invalid type: integer `5`, expected a table"),
-            ("invalid type: string \"x\", expected a sequence", "invalid type: string \"x\", expected a list"),
-            ("data did not match any variant of untagged enum RawCoefficient", "expected a number or a parameter name"),
-            ("invalid type: floating point `1.5`, expected usize", "invalid type: floating point `1.5`, expected a whole number"),
+            (
+                "invalid type: string \"57\", expected f64",
+                "invalid type: string \"57\", expected a number",
+            ),
+            (
+                "invalid type: integer `5`, expected struct RawParameter",
+                "invalid type: integer `5`, expected a table",
+            ),
+            (
+                "invalid type: string \"x\", expected a sequence",
+                "invalid type: string \"x\", expected a list",
+            ),
+            (
+                "data did not match any variant of untagged enum RawCoefficient",
+                "expected a number or a parameter name",
+            ),
+            (
+                "invalid type: floating point `1.5`, expected usize",
+                "invalid type: floating point `1.5`, expected a whole number",
+            ),
         ] {
             assert_eq!(plain_toml_message(raw), want);
         }
@@ -621,9 +636,18 @@ mod plain_message_tests {
 
     #[test]
     fn glove_units_with_prefixes_are_scaled() {
-        assert_eq!(Unit::parse_scaled("kN/m"), Some((Unit::NewtonPerMetre, 1e3)));
-        assert_eq!(Unit::parse_scaled("N/mm"), Some((Unit::NewtonPerMetre, 1e3)));
-        assert_eq!(Unit::parse_scaled("N s/mm"), Some((Unit::NewtonSecondPerMetre, 1e3)));
+        assert_eq!(
+            Unit::parse_scaled("kN/m"),
+            Some((Unit::NewtonPerMetre, 1e3))
+        );
+        assert_eq!(
+            Unit::parse_scaled("N/mm"),
+            Some((Unit::NewtonPerMetre, 1e3))
+        );
+        assert_eq!(
+            Unit::parse_scaled("N s/mm"),
+            Some((Unit::NewtonSecondPerMetre, 1e3))
+        );
         assert_eq!(Unit::parse_scaled("g"), Some((Unit::Kilogram, 1e-3)));
         assert_eq!(Unit::parse_scaled("N/m"), Some((Unit::NewtonPerMetre, 1.0)));
         assert_eq!(Unit::parse_scaled("furlong"), None);

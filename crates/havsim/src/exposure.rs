@@ -500,7 +500,11 @@ mod tests {
         assert!(r.elv_exceeded && r.band == "ELV exceeded", "{r:?}");
         // exactly the EAV: reached, not "exceeded"
         let r = day(&["g=2.5@8h"]);
-        assert!(r.eav_reached && r.verdict.contains("action value is reached"), "{}", r.verdict);
+        assert!(
+            r.eav_reached && r.verdict.contains("action value is reached"),
+            "{}",
+            r.verdict
+        );
         let r = day(&["g=2@8h"]);
         assert!(!r.eav_reached && r.band == "below EAV");
     }
@@ -561,7 +565,8 @@ mod tests {
     fn regression_tool_magnitude_with_a_unit_is_a_form_error_not_a_missing_file() {
         let e = ToolSpec::parse("a=4m/s2@2h").unwrap_err().to_string();
         assert!(
-            e.contains("neither a number nor an existing signal file") && !e.contains("cannot read"),
+            e.contains("neither a number nor an existing signal file")
+                && !e.contains("cannot read"),
             "{e}"
         );
         assert!(ToolSpec::parse("a=4 m/s²@2h").is_err());
@@ -582,7 +587,10 @@ mod tests {
         assert!(e.to_string().contains("too large"), "{e}");
         let specs = [ToolSpec::parse("x=1e-200@1h").unwrap()];
         let e = daily_exposure(&specs, &ReadOptions::default(), 0.0).unwrap_err();
-        assert!(e.to_string().contains("too small") && e.to_string().contains("1.00e-200"), "{e}");
+        assert!(
+            e.to_string().contains("too small") && e.to_string().contains("1.00e-200"),
+            "{e}"
+        );
         let specs: Vec<ToolSpec> = ["a=3@1h", "a=4@1h"]
             .iter()
             .map(|t| ToolSpec::parse(t).unwrap())

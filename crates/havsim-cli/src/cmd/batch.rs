@@ -210,7 +210,9 @@ fn render(r: &BatchResult, format: Format) -> Result<String> {
             ));
             out.push_str(&day_table(r, false).render(f));
             if let Some(e) = &r.exposure {
-                out.push_str(&heading("Daily exposure at the handle (as havsim exposure gives it)"));
+                out.push_str(&heading(
+                    "Daily exposure at the handle (as havsim exposure gives it)",
+                ));
                 out.push_str(&super::exposure::render(e, f)?);
             }
             out.push_str(&heading(
@@ -421,7 +423,11 @@ pub fn run(a: Args) -> Result<ExitCode> {
     // never silently nothing: without --out or the scenario's `out`, results/<scenario name>
     let dir = a.out.clone().or(scenario.out.clone()).unwrap_or_else(|| {
         let name = slug(&scenario.name);
-        Path::new("results").join(if name.is_empty() { "scenario".into() } else { name })
+        Path::new("results").join(if name.is_empty() {
+            "scenario".into()
+        } else {
+            name
+        })
     });
     {
         let files = write_outputs(&dir, &r, &models)?;

@@ -23,7 +23,11 @@ more, the limit value exceeded only above 5.00 m/s². More: havsim docs hygienis
 pub struct Args {
     /// A tool: NAME=VALUE@DURATION or NAME=VALUE:UNITS@DURATION, DURATION like 2h, 45m, 1.5h,
     /// 1h30m, 90s. Repeatable.
-    #[arg(long = "tool", value_name = "NAME=VALUE[:UNITS]@DURATION", required = true)]
+    #[arg(
+        long = "tool",
+        value_name = "NAME=VALUE[:UNITS]@DURATION",
+        required = true
+    )]
     tools: Vec<String>,
     #[command(flatten)]
     read: SignalArgs,

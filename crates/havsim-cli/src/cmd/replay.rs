@@ -75,9 +75,11 @@ pub fn run(a: Args) -> Result<ExitCode> {
         .with_context(|| format!("replaying {}", a.signal.display()))?;
     report_warnings(&r.signal.notes, &r.signal.warnings);
     let units = a.read.read_options()?.units;
-    if let Some(w) =
-        havsim::exposure::plausibility_warning(&a.signal.display().to_string(), r.signal.a_hv, units)
-    {
+    if let Some(w) = havsim::exposure::plausibility_warning(
+        &a.signal.display().to_string(),
+        r.signal.a_hv,
+        units,
+    ) {
         report_warnings(&[], &[w]); // a units mistake is the usual cause
     }
     if let Some(path) = &a.plot {
@@ -230,9 +232,7 @@ pub fn render(r: &ReplayResult, format: Format) -> Result<String> {
                 String::new()
             },
         ]);
-        if csv
-            && let Some(last) = t.rows.last_mut()
-        {
+        if csv && let Some(last) = t.rows.last_mut() {
             last.extend(super::axis_cells(&r.signal, row.site == "handle"));
         }
     }
