@@ -179,9 +179,22 @@ fn regression_exactly_5_is_at_the_limit_not_above() {
     // the action value is reached at exactly 2.5, also through float noise
     let a = 2.5 * 1.3;
     let t = time_to_eav_h(a);
-    assert_eq!(ExposureBand::of(partial_exposure(a, t)), ExposureBand::EavReached);
+    assert_eq!(
+        ExposureBand::of(partial_exposure(a, t)),
+        ExposureBand::EavReached
+    );
     assert_eq!(ExposureBand::of(2.494), ExposureBand::BelowEav);
     assert_eq!(ExposureBand::ElvExceeded.label(), "ELV exceeded");
+}
+
+#[test]
+fn regression_day_too_long_message_has_no_long_decimals() {
+    let e = DailyExposure::from_pairs(&[(3.0, 20.0), (3.0, 4.0 + 0.1 / 3600.0)]).unwrap_err();
+    let msg = e.to_string();
+    assert!(msg.contains("add up to 24 h 0.1 s,"), "{msg}");
+    assert_eq!(hours_text(1.5), "1 h 30 min");
+    assert_eq!(hours_text(0.0), "0 s");
+    assert_eq!(hours_text(25.0), "25 h");
 }
 
 #[test]

@@ -224,7 +224,9 @@ fn render(r: &BatchResult, format: Format) -> Result<String> {
             ));
             out.push_str(&day_table(r, false).render(f));
             if let Some(e) = &r.exposure {
-                out.push_str(&heading("Daily exposure at the handle (as havsim exposure gives it)"));
+                out.push_str(&heading(
+                    "Daily exposure at the handle (as havsim exposure gives it)",
+                ));
                 out.push_str(&super::exposure::render(e, f)?);
             }
             out.push_str(&heading(

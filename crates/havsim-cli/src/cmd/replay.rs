@@ -233,9 +233,7 @@ pub fn render(r: &ReplayResult, format: Format) -> Result<String> {
                 String::new()
             },
         ]);
-        if csv
-            && let Some(last) = t.rows.last_mut()
-        {
+        if csv && let Some(last) = t.rows.last_mut() {
             last.extend(super::axis_cells(&r.signal, row.site == "handle"));
         }
     }
