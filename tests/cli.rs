@@ -565,7 +565,16 @@ fn batch_and_replay_take_a_user_model_file() {
         ),
     )
     .unwrap();
-    let out = ok(&["batch", scen.to_str().unwrap(), "--format", "csv"]);
+    let res = dir.path().join("out");
+    let res = res.to_str().unwrap();
+    let out = ok(&[
+        "batch",
+        scen.to_str().unwrap(),
+        "--out",
+        res,
+        "--format",
+        "csv",
+    ]);
     let palm = |csv: &str, col: usize| -> String {
         csv.lines()
             .find(|l| l.contains(",palm,"))
@@ -578,7 +587,14 @@ fn batch_and_replay_take_a_user_model_file() {
     let a: f64 = palm(&out, 3).parse().unwrap();
     let b: f64 = palm(&mine, 2).parse().unwrap();
     assert!((a - b).abs() < 1e-9 * b, "batch {a} vs replay {b}");
-    let json = ok(&["batch", scen.to_str().unwrap(), "--format", "json"]);
+    let json = ok(&[
+        "batch",
+        scen.to_str().unwrap(),
+        "--out",
+        res,
+        "--format",
+        "json",
+    ]);
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();
     assert!(
         v["model"].as_str().unwrap().contains("arm.toml"),
