@@ -4,6 +4,18 @@
 //! channel) where that makes sense, and says what to do about it.
 
 use std::fmt;
+
+/// A time for a message: 9 significant digits, shortest form (`0.0002`, not
+/// `0.00020000000000003348`).
+pub(crate) fn short_s(x: f64) -> f64 {
+    if !x.is_finite() || x == 0.0 {
+        return x;
+    }
+    let digits = 8 - x.abs().log10().floor() as i32;
+    let scale = 10f64.powi(digits.clamp(-300, 300));
+    let r = (x * scale).round() / scale;
+    if r.is_finite() { r } else { x }
+}
 use std::path::PathBuf;
 
 /// Everything that can go wrong while opening, reading, synthesising or writing a signal.
@@ -126,7 +138,7 @@ pub enum SignalError {
     },
 
     /// The time column does not increase.
-    #[error("{}: line {line}: time {time_s} s is not after the previous row's {previous_s} s; rows must be in time order with no duplicates", path.display())]
+    #[error("{}: line {line}: time {} s is not after the previous row's {} s; rows must be in time order with no duplicates", path.display(), short_s(*time_s), short_s(*previous_s))]
     TimeNotIncreasing {
         /// The file.
         path: PathBuf,
@@ -139,7 +151,7 @@ pub enum SignalError {
     },
 
     /// The time column is not uniformly sampled.
-    #[error("{}: line {line}: time step {step_s} s differs from the sampling period {period_s} s by more than the tolerance {tolerance_s} s (1 % of the period plus the rounding of the printed times); the data must be uniformly sampled: a gap means lost samples; resample the recording or split it at the gap", path.display())]
+    #[error("{}: line {line}: time step {} s differs from the sampling period {} s by more than the tolerance {} s (1 % of the period plus the rounding of the printed times); the data must be uniformly sampled: a gap means lost samples; resample the recording or split it at the gap", path.display(), short_s(*step_s), short_s(*period_s), short_s(*tolerance_s))]
     NonUniform {
         /// The file.
         path: PathBuf,
@@ -331,5 +343,26 @@ impl fmt::Display for SignalWarning {
             ),
             SignalWarning::Other(s) => f.write_str(s),
         }
+    }
+}
+
+#[cfg(test)]
+mod message_tests {
+    use super::*;
+
+    #[test]
+    fn regression_long_decimals_in_time_step_messages() {
+        assert_eq!(short_s(0.00020000000000003348), 0.0002);
+        assert_eq!(short_s(1.0 / 3.0), 0.333333333);
+        let e = SignalError::NonUniform {
+            path: "x.csv".into(),
+            line: 7,
+            step_s: 0.00020000000000003348,
+            period_s: 0.0001,
+            tolerance_s: 0.0000010000000000000002,
+        }
+        .to_string();
+        assert!(e.contains("time step 0.0002 s") && e.contains("period 0.0001 s"), "{e}");
+        assert!(!e.contains("0000000000"), "{e}");
     }
 }
