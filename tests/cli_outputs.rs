@@ -49,7 +49,15 @@ fn regression_temp_debris_after_sigterm() {
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("long.csv");
     let mut child = Command::new(env!("CARGO_BIN_EXE_havsim"))
-        .args(["synth", "grinder", "--duration", "600", "--fs", "20000", "-o"])
+        .args([
+            "synth",
+            "grinder",
+            "--duration",
+            "600",
+            "--fs",
+            "20000",
+            "-o",
+        ])
         .arg(&out)
         .stderr(std::process::Stdio::null())
         .spawn()
@@ -57,7 +65,10 @@ fn regression_temp_debris_after_sigterm() {
     // Wait for the temporary file to appear, then interrupt as Ctrl-C or a scheduler would.
     let t0 = Instant::now();
     while names(d.path()).is_empty() {
-        assert!(t0.elapsed() < Duration::from_secs(30), "no temporary file appeared");
+        assert!(
+            t0.elapsed() < Duration::from_secs(30),
+            "no temporary file appeared"
+        );
         std::thread::sleep(Duration::from_millis(20));
     }
     std::thread::sleep(Duration::from_millis(200));
@@ -89,7 +100,10 @@ fn regression_wav_over_4gib_wraps_its_header() {
     assert!(!o.status.success());
     let e = stderr(&o);
     assert!(e.contains("4 GiB") && e.contains("CSV"), "{e}");
-    assert!(t0.elapsed() < Duration::from_secs(10), "refused before writing");
+    assert!(
+        t0.elapsed() < Duration::from_secs(10),
+        "refused before writing"
+    );
     assert!(names(d.path()).is_empty(), "{:?}", names(d.path()));
 }
 
@@ -109,7 +123,11 @@ fn regression_batch_output_folder_checked_too_late() {
         let e = stderr(&o);
         assert!(e.contains(want), "{e}");
         // Refused before computing: no result table on stdout.
-        assert!(o.stdout.is_empty(), "{}", String::from_utf8_lossy(&o.stdout));
+        assert!(
+            o.stdout.is_empty(),
+            "{}",
+            String::from_utf8_lossy(&o.stdout)
+        );
     }
 }
 
@@ -120,7 +138,11 @@ fn regression_two_batches_interleave_in_one_folder() {
     let out = d.path().join("out");
     std::fs::create_dir(&out).unwrap();
     // A live run holds the lock (this test process's id stands for it).
-    std::fs::write(out.join(".havsim.lock"), format!("{}\n", std::process::id())).unwrap();
+    std::fs::write(
+        out.join(".havsim.lock"),
+        format!("{}\n", std::process::id()),
+    )
+    .unwrap();
     let o = havsim(&["batch", s.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("another havsim run"), "{}", stderr(&o));
@@ -134,7 +156,11 @@ fn regression_two_batches_interleave_in_one_folder() {
 #[test]
 fn regression_plot_names_collide() {
     let d = tempfile::tempdir().unwrap();
-    let s = scenario(d.path(), &["angle grinder", "Angle-Grinder", "!!!", "工具"], "");
+    let s = scenario(
+        d.path(),
+        &["angle grinder", "Angle-Grinder", "!!!", "工具"],
+        "",
+    );
     let out = d.path().join("out");
     let o = havsim(&["batch", s.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -149,7 +175,10 @@ fn regression_plot_names_collide() {
         "spectra-tool-4.svg",
         "bars-angle-grinder-2.svg",
     ] {
-        assert!(files.contains(&want.to_string()), "{want} missing: {files:?}");
+        assert!(
+            files.contains(&want.to_string()),
+            "{want} missing: {files:?}"
+        );
     }
     let e = stderr(&o);
     assert!(
@@ -162,7 +191,11 @@ fn regression_plot_names_collide() {
     let s = scenario(d.path(), &["angle grinder"], "");
     let o = havsim(&["batch", s.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(!out.join("spectra-tool-3.svg").exists(), "{:?}", names(&out));
+    assert!(
+        !out.join("spectra-tool-3.svg").exists(),
+        "{:?}",
+        names(&out)
+    );
 }
 
 #[test]
@@ -181,7 +214,10 @@ fn regression_injection_into_outputs() {
         );
     }
     let day = std::fs::read_to_string(out.join("day.csv")).unwrap();
-    assert!(!day.lines().any(|l| l.starts_with(['=', '@', '+'])), "{day}");
+    assert!(
+        !day.lines().any(|l| l.starts_with(['=', '@', '+'])),
+        "{day}"
+    );
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(!md.contains("<b>"), "{md}");
     assert!(md.contains("&lt;b&gt;bold&lt;/b&gt;"), "{md}");
@@ -230,15 +266,31 @@ fn regression_scenario_copies_a_system_file_into_reports() {
 
 #[test]
 fn regression_glove_test_simulates_a_meaningless_duration() {
-    let o = havsim(&["glove-test", "--glove", "gel-filled", "--simulate", "0.0001"]);
+    let o = havsim(&[
+        "glove-test",
+        "--glove",
+        "gel-filled",
+        "--simulate",
+        "0.0001",
+    ]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("no meaningful transmissibility"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("no meaningful transmissibility"),
+        "{}",
+        stderr(&o)
+    );
     let o = havsim(&["glove-test", "--glove", "gel-filled", "--simulate", "2"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("scatter"), "{}", stderr(&o));
     // 2500 Hz cannot carry the H spectrum: warned, and the planner refuses the model there.
     let o = havsim(&[
-        "glove-test", "--glove", "gel-filled", "--simulate", "2", "--fs", "2500",
+        "glove-test",
+        "--glove",
+        "gel-filled",
+        "--simulate",
+        "2",
+        "--fs",
+        "2500",
     ]);
     assert_eq!(o.status.code(), Some(2));
     let e = stderr(&o);

@@ -362,7 +362,10 @@ mod message_tests {
             tolerance_s: 0.0000010000000000000002,
         }
         .to_string();
-        assert!(e.contains("time step 0.0002 s") && e.contains("period 0.0001 s"), "{e}");
+        assert!(
+            e.contains("time step 0.0002 s") && e.contains("period 0.0001 s"),
+            "{e}"
+        );
         assert!(!e.contains("0000000000"), "{e}");
     }
 }

@@ -695,7 +695,9 @@ mod tests {
     #[test]
     fn regression_plot_path_checked_after_computing() {
         let d = tempfile::tempdir().unwrap();
-        let e = check_writable(&d.path().join("missing/dir/p.svg")).unwrap_err().to_string();
+        let e = check_writable(&d.path().join("missing/dir/p.svg"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("missing/dir") && e.contains("exists"), "{e}");
         assert!(check_writable(&d.path().join("p.svg")).is_ok());
         assert!(dir_entries(d.path()).is_empty(), "the probe is removed");

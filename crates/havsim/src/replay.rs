@@ -577,7 +577,12 @@ pub fn replay(
             info.source, report.duration_s, opts.settle_s
         )));
     }
-    check_evaluated_duration(handle.samples as f64 / fs, &info.source, opts.settle_s, &mut warnings)?;
+    check_evaluated_duration(
+        handle.samples as f64 / fs,
+        &info.source,
+        opts.settle_s,
+        &mut warnings,
+    )?;
     let drive_rms = report
         .channels
         .get(info.drive_channel)
@@ -1097,13 +1102,20 @@ mod tests {
         let mut src = MemorySource::mono("short", FS, "z", multisine(2.0, &TONES)).unwrap();
         let r = replay(&mut src, &models, &ReplayOptions::default()).unwrap();
         assert!(
-            r.signal.warnings.iter().any(|w| w.contains("2.00 s evaluated") && w.contains("8 s")),
+            r.signal
+                .warnings
+                .iter()
+                .any(|w| w.contains("2.00 s evaluated") && w.contains("8 s")),
             "{:?}",
             r.signal.warnings
         );
         // 10 s: no such warning.
         let r = run(&models, &ReplayOptions::default());
-        assert!(!r.signal.warnings.iter().any(|w| w.contains("evaluated")), "{:?}", r.signal.warnings);
+        assert!(
+            !r.signal.warnings.iter().any(|w| w.contains("evaluated")),
+            "{:?}",
+            r.signal.warnings
+        );
     }
 
     fn one_axis(fs: f64, data: Vec<f64>) -> MemorySource {

@@ -417,7 +417,11 @@ pub fn run(a: Args) -> Result<ExitCode> {
     // Never silently nothing: without --out or the scenario's `out`, results/<scenario name>.
     let dir = a.out.clone().or(scenario.out.clone()).unwrap_or_else(|| {
         let name = slug(&scenario.name);
-        Path::new("results").join(if name.is_empty() { "scenario".into() } else { name })
+        Path::new("results").join(if name.is_empty() {
+            "scenario".into()
+        } else {
+            name
+        })
     });
     let mut out_dir = Some(OutputDir::prepare(&dir)?);
     let r = run_batch(&scenario, &models, a.jobs, &progress)?;

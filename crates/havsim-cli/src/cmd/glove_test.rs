@@ -51,7 +51,7 @@ const LOW_FS_HZ: f64 = 5000.0;
 
 /// Refuses a meaningless simulation, warns about an imprecise one.
 fn check_simulation(d: f64, fs: f64) -> Result<()> {
-    if !(d.is_finite() && d >= MIN_SIMULATE_S && d <= MAX_SIMULATE_S) {
+    if !(d.is_finite() && (MIN_SIMULATE_S..=MAX_SIMULATE_S).contains(&d)) {
         anyhow::bail!(
             "--simulate must be a duration from {MIN_SIMULATE_S} s to {MAX_SIMULATE_S} s, not {d}: shorter, the random spectra give no meaningful transmissibility; {SHORT_SIMULATE_S} s or more is recommended"
         );

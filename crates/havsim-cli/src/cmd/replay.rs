@@ -78,9 +78,11 @@ pub fn run(a: Args) -> Result<ExitCode> {
         .with_context(|| format!("replaying {}", a.signal.display()))?;
     report_warnings(&r.signal.notes, &r.signal.warnings);
     let units = r.signal.units_applied;
-    if let Some(w) =
-        havsim::exposure::plausibility_warning(&a.signal.display().to_string(), r.signal.a_hv, units)
-    {
+    if let Some(w) = havsim::exposure::plausibility_warning(
+        &a.signal.display().to_string(),
+        r.signal.a_hv,
+        units,
+    ) {
         report_warnings(&[], &[w]); // a units mistake is the usual cause
     }
     if let Some(path) = &a.plot {
