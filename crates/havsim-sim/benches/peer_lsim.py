@@ -1,7 +1,7 @@
 """Peer baseline: scipy.signal.lsim (first-order hold) on the same state space.
 
-    cd /work/main && for g in bare air-bladder gel-filled; do
-      CARGO_TARGET_DIR=/work/target-sim cargo run -q --release -p havsim-sim --example dump_ss -- $g > /tmp/ss_$g.json; done
+    for g in bare air-bladder gel-filled; do
+      cargo run -q --release -p havsim-sim --example dump_ss -- $g > target/ss_$g.json; done
     python3 crates/havsim-sim/benches/peer_lsim.py
 
 Prints samples/s per model for 10 s of input at 10 kHz (interp=True is FOH, the same
@@ -16,7 +16,7 @@ n = int(fs * secs)
 t = np.arange(n) / fs
 u = np.sin(2 * np.pi * 125.0 * t) + 0.3 * np.sin(7.0 * np.arange(n))
 for g in ["bare", "air-bladder", "gel-filled"]:
-    d = json.load(open(f"/tmp/ss_{g}.json"))
+    d = json.load(open(f"target/ss_{g}.json"))
     sys = signal.StateSpace(np.array(d["a"]), np.array(d["b"])[:, None], np.array(d["c"]),
                             np.zeros((len(d["c"]), 1)))
     t0 = time.perf_counter()

@@ -1,5 +1,5 @@
 //! Stepping throughput: dense vs modal, bare vs gloved, multi-glove, block sizes.
-//! `CARGO_TARGET_DIR=/work/target-sim cargo bench -p havsim-sim --bench stepping`
+//! `cargo bench -p havsim-sim --bench stepping`
 //! Throughput is reported in model-samples ("glove-samples"): input samples × models.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};

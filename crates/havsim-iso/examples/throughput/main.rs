@@ -2,7 +2,7 @@
 //! the pre-bank `SiteMeter` (kept in `legacy.rs`) measured in the same run:
 //!
 //! ```text
-//! CARGO_TARGET_DIR=/work/target-iso cargo run --release -p havsim-iso --example throughput [secs]
+//! cargo run --release -p havsim-iso --example throughput [secs]
 //! ```
 //!
 //! `secs` (default 300) is the signal length per measurement, fed in 5 rounds that visit every
