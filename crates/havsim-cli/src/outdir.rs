@@ -35,7 +35,6 @@ pub struct OutputDir {
     /// Lower-cased names, so that names differing in case only never collide on
     /// case-insensitive file systems either.
     taken: HashSet<String>,
-    committed: bool,
 }
 
 /// Whether `name` is one of the files a batch writes (for folders written before manifests).
@@ -91,7 +90,6 @@ impl OutputDir {
             staging: staging.clone(),
             names: Vec::new(),
             taken: HashSet::new(),
-            committed: false,
         };
         // Checked after locking, so a concurrent run cannot slip in between.
         out.refuse_foreign_files()?;
@@ -126,7 +124,7 @@ impl OutputDir {
             let shown: Vec<String> = foreign
                 .iter()
                 .take(3)
-                .map(|n| crate::output::excerpt(n, 40))
+                .map(|n| havsim_signal::excerpt_chars(n, 40))
                 .collect();
             bail!(
                 "the output folder {} already holds files havsim did not write ({}{}): choose a new or empty folder with --out",
@@ -136,11 +134,6 @@ impl OutputDir {
             );
         }
         Ok(())
-    }
-
-    /// The output folder.
-    pub fn path(&self) -> &Path {
-        &self.dir
     }
 
     /// A file name `STEM.EXT` not used yet in this set: `STEM-2.EXT`, `STEM-3.EXT`… on a
@@ -180,7 +173,7 @@ impl OutputDir {
     }
 
     /// Replaces the previous set with this one; returns the paths written.
-    pub fn commit(mut self) -> Result<Vec<PathBuf>> {
+    pub fn commit(self) -> Result<Vec<PathBuf>> {
         let new: HashSet<&str> = self.names.iter().map(String::as_str).collect();
         // The previous set: the manifest's names, or (folders from before manifests) every
         // file with a batch output's name.
@@ -219,7 +212,6 @@ impl OutputDir {
                 written.push(to);
             }
         }
-        self.committed = true;
         Ok(written)
     }
 }
@@ -230,7 +222,6 @@ impl Drop for OutputDir {
         unregister_pending(&self.staging);
         let _ = fs::remove_file(&self.lock);
         unregister_pending(&self.lock);
-        let _ = self.committed;
     }
 }
 

@@ -244,17 +244,7 @@ pub fn report_error(msg: &str) -> String {
         (Some(a), _) => format!("{}\"…", &line[..a]),
         _ => line.to_string(),
     };
-    excerpt(&out, 300)
-}
-
-/// At most `max` characters of `s` on one line, control characters escaped, `…` where cut:
-/// what an error message may quote of a file's content.
-pub fn excerpt(s: &str, max: usize) -> String {
-    let mut out = plain_text(s);
-    if out.chars().count() > max {
-        out = out.chars().take(max).collect::<String>() + "…";
-    }
-    out
+    havsim_signal::excerpt_chars(&out, 300)
 }
 
 /// A number with `sig` significant digits, plain notation where readable.
@@ -389,7 +379,7 @@ mod tests {
             "/etc/x: line 2, column \"…\" is not a number"
         );
         assert_eq!(
-            excerpt("root:x:0:0:root:/root:/bin/bash\u{1b}[2J", 12),
+            havsim_signal::excerpt_chars("root:x:0:0:root:/root:/bin/bash\u{1b}[2J", 12),
             "root:x:0:0:r…"
         );
     }

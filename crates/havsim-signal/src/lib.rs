@@ -68,9 +68,14 @@ pub const EXCERPT_CHARS: usize = 60;
 /// At most [`EXCERPT_CHARS`] characters of `s` with control characters escaped, for messages
 /// that quote file content (a non-signal file must not be copied into reports).
 pub fn excerpt(s: &str) -> String {
+    excerpt_chars(s, EXCERPT_CHARS)
+}
+
+/// As [`excerpt`], at most `max` characters.
+pub fn excerpt_chars(s: &str, max: usize) -> String {
     let mut out = String::new();
     for (i, c) in s.chars().enumerate() {
-        if i == EXCERPT_CHARS {
+        if i == max {
             out.push('…');
             break;
         }

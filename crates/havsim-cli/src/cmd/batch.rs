@@ -31,7 +31,9 @@ pub struct Args {
     #[arg(long, value_name = "N")]
     jobs: Option<usize>,
     /// Folder for the results, plots and report.md. Default: the scenario's `out`, else
-    /// results/<scenario name> in the current folder.
+    /// results/<scenario name> in the current folder. It must be new, empty or written by
+    /// havsim before; it is locked while the batch runs and replaced as a whole set
+    /// (`havsim docs limits`).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
     /// A model file instead of the scenario's (or the built-in) model.
@@ -423,7 +425,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
             name
         })
     });
-    let mut out_dir = Some(OutputDir::prepare(&dir)?);
+    let mut out_dir = OutputDir::prepare(&dir)?;
     let r = run_batch(&scenario, &models, a.jobs, &progress)?;
     if let Some(b) = &bar {
         b.finish_and_clear();
@@ -453,12 +455,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
     for f in &mut r.failures {
         f.error = output::report_error(&f.error);
     }
-    if let Some(mut dir) = out_dir.take() {
-        write_outputs(&mut dir, &r, &models)?;
-        let shown = dir.path().display().to_string();
-        let files = dir.commit()?;
-        eprintln!("havsim: wrote {} files to {shown}", files.len());
-    }
+    write_outputs(&mut out_dir, &r, &models)?;
+    let files = out_dir.commit()?;
+    eprintln!("havsim: wrote {} files to {}", files.len(), dir.display());
     output::print(&render(&r, a.format)?)?;
     Ok(if r.failures.is_empty() {
         ExitCode::SUCCESS

@@ -19,6 +19,11 @@ pub const TOPICS: &[(&str, &str, &str)] = &[
         include_str!("../../../../docs/outputs.md"),
     ),
     (
+        "limits",
+        "what havsim accepts and refuses: rates, sizes, ranges, output folders",
+        include_str!("../../../../docs/limits.md"),
+    ),
+    (
         "scenarios",
         "scenario files for `havsim batch`",
         include_str!("../../../../scenarios/README.md"),

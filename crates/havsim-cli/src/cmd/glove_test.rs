@@ -42,31 +42,32 @@ pub struct Args {
 /// Shortest `--simulate` that gives a transmissibility at all: 1 s holds 31 periods of the M
 /// spectrum's lowest band (31.5 Hz); below it TR_M is noise (0.0001 s gave 5.93 for 0.925).
 const MIN_SIMULATE_S: f64 = 1.0;
-/// Below this the random spectra's r.m.s. scatter by more than about a per cent.
+/// Below this the random spectra's r.m.s. scatter noticeably from run to run (seed to seed).
 const SHORT_SIMULATE_S: f64 = 10.0;
 /// Longest `--simulate`: an hour of each spectrum is far past any useful precision.
 const MAX_SIMULATE_S: f64 = 3600.0;
 /// The H spectrum reaches 1250 Hz: below 4 samples per period the simulation misrepresents it.
 const LOW_FS_HZ: f64 = 5000.0;
 
-/// Refuses a meaningless simulation, warns about an imprecise one.
-fn check_simulation(d: f64, fs: f64) -> Result<()> {
+/// Refuses a meaningless simulation; returns the warnings for an imprecise one.
+fn check_simulation(d: f64, fs: f64) -> Result<Vec<String>> {
     if !(d.is_finite() && (MIN_SIMULATE_S..=MAX_SIMULATE_S).contains(&d)) {
         anyhow::bail!(
             "--simulate must be a duration from {MIN_SIMULATE_S} s to {MAX_SIMULATE_S} s, not {d}: shorter, the random spectra give no meaningful transmissibility; {SHORT_SIMULATE_S} s or more is recommended"
         );
     }
+    let mut warnings = Vec::new();
     if d < SHORT_SIMULATE_S {
-        eprintln!(
-            "havsim: warning: --simulate {d} s: the random spectra's r.m.s. scatter noticeably in under {SHORT_SIMULATE_S} s; the frequency-domain TR_M/TR_H above are exact"
-        );
+        warnings.push(format!(
+            "--simulate {d} s: the random spectra's r.m.s. scatter noticeably in under {SHORT_SIMULATE_S} s; the frequency-domain TR_M/TR_H above are exact"
+        ));
     }
     if fs.is_finite() && fs < LOW_FS_HZ {
-        eprintln!(
-            "havsim: warning: --fs {fs} Hz: the H spectrum reaches 1250 Hz, which needs at least {LOW_FS_HZ} Hz (4 samples per period); the simulated TR_H is unreliable"
-        );
+        warnings.push(format!(
+            "--fs {fs} Hz: the H spectrum reaches 1250 Hz, which needs at least {LOW_FS_HZ} Hz (4 samples per period); the simulated TR_H is unreliable"
+        ));
     }
-    Ok(())
+    Ok(warnings)
 }
 
 pub fn run(a: Args) -> Result<ExitCode> {
@@ -77,7 +78,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let models = args.load()?;
     let mut results = glove_test(&models)?;
     if let Some(d) = a.simulate {
-        check_simulation(d, a.sample_rate_hz)?;
+        report_warnings(&[], &check_simulation(d, a.sample_rate_hz)?);
         let (simulated, warnings) =
             glove_test_simulated(&models, d, a.sample_rate_hz, a.seed, a.integrator)?;
         report_warnings(&[], &warnings);
