@@ -39,10 +39,13 @@ mod kernel;
 mod weighting;
 mod welch;
 
+pub mod bands;
+
 pub mod exposure;
 pub mod iso10819;
 pub mod metrics;
 
+pub use bands::{AXIS_FACTOR_RANGE, THIRD_OCTAVE_CENTRES_HZ};
 pub use error::IsoError;
 pub use weighting::{
     F1_HZ, F2_HZ, F3_HZ, F4_HZ, MIN_SAMPLE_RATE_HZ, Q1, Q2, Q4, Weighting, WeightingFilter,

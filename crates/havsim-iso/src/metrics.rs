@@ -29,16 +29,8 @@ use std::sync::Arc;
 pub const RUNNING_RMS_TAU_S: f64 = 1.0;
 /// Widest FFT bin the band analysis uses, Hz (the 6.3 Hz band is 1.46 Hz wide).
 pub const MAX_BIN_WIDTH_HZ: f64 = 0.25;
-/// Band numbers n of the one-third-octave bands analysed: centres 10^(n/10) Hz, n = 8..=31
-/// (6.3 Hz to 1250 Hz nominal, IEC 61260-1 base-10).
-pub const BAND_NUMBERS: std::ops::RangeInclusive<i32> = 8..=31;
-/// Number of one-third-octave bands analysed (24).
-pub const N_BANDS: usize = 24;
-
-const NOMINAL: [f64; N_BANDS] = [
-    6.3, 8.0, 10.0, 12.5, 16.0, 20.0, 25.0, 31.5, 40.0, 50.0, 63.0, 80.0, 100.0, 125.0, 160.0,
-    200.0, 250.0, 315.0, 400.0, 500.0, 630.0, 800.0, 1000.0, 1250.0,
-];
+use crate::bands::THIRD_OCTAVE_CENTRES_HZ as NOMINAL;
+pub use crate::bands::{BAND_NUMBERS, N_BANDS};
 
 /// One one-third-octave band and its measured r.m.s. values.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -18,8 +18,7 @@ pub const Q1: f64 = std::f64::consts::FRAC_1_SQRT_2;
 pub const Q2: f64 = std::f64::consts::FRAC_1_SQRT_2;
 /// Q4 = 0.64 (ISO 8041-1:2017 Table 3).
 pub const Q4: f64 = 0.64;
-/// Lowest sample rate [`WeightingFilter::new`] accepts, Hz.
-pub const MIN_SAMPLE_RATE_HZ: f64 = 2500.0;
+pub use crate::bands::MIN_SAMPLE_RATE_HZ;
 
 /// Which frequency weighting.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

@@ -349,7 +349,7 @@ impl Default for ReadOptions {
 impl ReadOptions {
     /// Validates the numeric options.
     pub fn validate(&self) -> Result<(), SignalError> {
-        if !(1.0..=1.7).contains(&self.axis_factor) {
+        if !havsim_iso::AXIS_FACTOR_RANGE.contains(&self.axis_factor) {
             return Err(SignalError::InvalidOption {
                 name: "axis factor".into(),
                 value: self.axis_factor.to_string(),

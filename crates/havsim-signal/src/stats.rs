@@ -6,8 +6,8 @@ use crate::error::SignalWarning;
 pub const DC_OFFSET_FRACTION_OF_RMS: f64 = 0.10;
 /// ... and also exceeds this absolute value, m/s².
 pub const DC_OFFSET_MIN_MS2: f64 = 0.5;
-/// Sample rates below this are an error, Hz.
-pub const MIN_SAMPLE_RATE_HZ: f64 = 2500.0;
+/// Sample rates below this are an error, Hz (havsim-iso's floor).
+pub use havsim_iso::bands::MIN_SAMPLE_RATE_HZ;
 /// Sample rates below this give a warning, Hz.
 pub const RECOMMENDED_SAMPLE_RATE_HZ: f64 = 10_000.0;
 /// Sample rates above this give a warning, Hz.

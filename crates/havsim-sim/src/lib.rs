@@ -46,9 +46,7 @@ use kernels::{DenseKernel, DopriKernel};
 use modal::{ModalBank, ModalForm};
 use plan::Plan;
 
-/// Lowest sample rate accepted, Hz. The W_h band reaches 1400 Hz; below 2.5 kHz its top lies
-/// too close to the Nyquist frequency for any discretisation to represent it.
-pub const MIN_SAMPLE_RATE_HZ: f64 = 2500.0;
+pub use havsim_iso::bands::MIN_SAMPLE_RATE_HZ;
 
 /// Sample rate from which the ≤ 0.5 % accuracy target is met (Hz); below it the simulator runs
 /// but reports its measured accuracy in [`Simulator::warnings`].

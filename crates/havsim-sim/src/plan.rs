@@ -24,12 +24,8 @@ use nalgebra::{Complex, DMatrix, DVector};
 use crate::expm::try_expm;
 use havsim_model::{Site, StateSpace};
 
-/// One-third-octave band centres over which accuracy is measured (Hz), the W_h band
-/// 6.3–1250 Hz (ISO 5349-1 Table A.2).
-pub const THIRD_OCTAVE_CENTRES_HZ: [f64; 24] = [
-    6.3, 8.0, 10.0, 12.5, 16.0, 20.0, 25.0, 31.5, 40.0, 50.0, 63.0, 80.0, 100.0, 125.0, 160.0,
-    200.0, 250.0, 315.0, 400.0, 500.0, 630.0, 800.0, 1000.0, 1250.0,
-];
+/// One-third-octave band centres over which accuracy is measured (Hz): havsim-iso's table.
+pub use havsim_iso::THIRD_OCTAVE_CENTRES_HZ;
 
 /// Number of feed-through taps of the band correction (u[k], u[k−1], u[k−2]).
 pub const FEEDTHROUGH_TAPS: usize = 3;

@@ -382,7 +382,7 @@ impl Scenario {
                             .map_err(|e| tool_err(&format!("params.{k}"), e.to_string()))?;
                     }
                     let axis_factor = t.axis_factor.unwrap_or(1.0);
-                    if !(1.0..=1.7).contains(&axis_factor) {
+                    if !havsim_iso::AXIS_FACTOR_RANGE.contains(&axis_factor) {
                         return Err(tool_err(
                             "axis_factor",
                             format!("{axis_factor} is outside 1.0..=1.7 (ISO 5349-2)"),
