@@ -479,7 +479,7 @@ signal = "missing.wav"
 
 #[test]
 fn workshop_scenario_runs() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf();
     let dir = tempfile::tempdir().unwrap();
     let out = ok(&[
         "batch",
@@ -497,7 +497,7 @@ fn workshop_scenario_runs() {
 
 #[test]
 fn replay_bands_in_json() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf();
     let out = ok(&[
         "replay",
         root.join("signals/grinder.wav").to_str().unwrap(),
@@ -530,7 +530,7 @@ fn replay_bands_in_json() {
 
 #[test]
 fn batch_and_replay_take_a_user_model_file() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf();
     let dir = tempfile::tempdir().unwrap();
     let model = dir.path().join("arm.toml");
     let text = include_str!("../crates/havsim-model/data/bent-arm.toml")

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+    Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf()
 }
 
 fn havsim_in(dir: &Path, args: &[&str]) -> Output {
@@ -653,13 +653,11 @@ fn toml_section(text: &str, section: &str) -> Vec<String> {
 #[test]
 fn regression_cargo_install_from_the_root_builds_the_cli() {
     let root_toml = std::fs::read_to_string(root().join("Cargo.toml")).unwrap();
-    let cli_toml = std::fs::read_to_string(root().join("crates/havsim-cli/Cargo.toml")).unwrap();
-    // the root is a package whose one binary is the CLI's main.rs, not built by `cargo test`
+    // ripgrep style: the root package is the CLI, its one binary the CLI's main.rs
     let bin = toml_section(&root_toml, "[[bin]]");
     for want in [
         "name = \"havsim\"",
         "path = \"crates/havsim-cli/src/main.rs\"",
-        "test = false",
     ] {
         assert!(
             bin.iter().any(|l| l == want),
@@ -667,11 +665,14 @@ fn regression_cargo_install_from_the_root_builds_the_cli() {
         );
     }
     assert!(root().join("crates/havsim-cli/src/main.rs").exists());
-    assert_eq!(
-        toml_section(&root_toml, "[dependencies]"),
-        toml_section(&cli_toml, "[dependencies]"),
-        "the root package builds the CLI's main.rs: give it the same [dependencies] as crates/havsim-cli"
+    assert!(
+        !root().join("crates/havsim-cli/Cargo.toml").exists(),
+        "one manifest builds the CLI: the root's"
     );
+    // the CLI depends on the havsim library alone among the workspace crates
+    let deps = toml_section(&root_toml, "[dependencies]");
+    let ours: Vec<&String> = deps.iter().filter(|l| l.starts_with("havsim")).collect();
+    assert_eq!(ours, ["havsim.workspace = true"], "{deps:?}");
     // and the README says how to install before it first shows a havsim command
     let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
     let install = readme

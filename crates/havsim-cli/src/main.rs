@@ -3,7 +3,6 @@
 mod cmd;
 mod outdir;
 mod output;
-mod plot;
 
 use clap::{Parser, Subcommand};
 

@@ -11,7 +11,7 @@
 //!   previous set whole; the new set never mixes with files of an older run.
 //!
 //! The lock, the staging folder and their contents are removed on drop and, through
-//! [`havsim_signal::write::register_pending`], on SIGINT/SIGTERM.
+//! [`havsim::signal::write::register_pending`], on SIGINT/SIGTERM.
 
 use std::collections::HashSet;
 use std::fs::{self, OpenOptions};
@@ -19,7 +19,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use havsim_signal::write::{random_suffix, register_pending, unregister_pending};
+use havsim::signal::write::{random_suffix, register_pending, unregister_pending};
 
 const LOCK: &str = ".havsim.lock";
 const MANIFEST: &str = ".havsim-outputs";
@@ -32,9 +32,6 @@ pub struct OutputDir {
     staging: PathBuf,
     /// Names written into the staging folder, in order.
     names: Vec<String>,
-    /// Lower-cased names, so that names differing in case only never collide on
-    /// case-insensitive file systems either.
-    taken: HashSet<String>,
 }
 
 /// Whether `name` is one of the files a batch writes (for folders written before manifests).
@@ -89,7 +86,6 @@ impl OutputDir {
             lock,
             staging: staging.clone(),
             names: Vec::new(),
-            taken: HashSet::new(),
         };
         // Checked after locking, so a concurrent run cannot slip in between.
         out.refuse_foreign_files()?;
@@ -124,7 +120,7 @@ impl OutputDir {
             let shown: Vec<String> = foreign
                 .iter()
                 .take(3)
-                .map(|n| havsim_signal::excerpt_chars(n, 40))
+                .map(|n| havsim::signal::excerpt_chars(n, 40))
                 .collect();
             bail!(
                 "the output folder {} already holds files havsim did not write ({}{}): choose a new or empty folder with --out",
@@ -136,29 +132,19 @@ impl OutputDir {
         Ok(())
     }
 
-    /// A file name `STEM.EXT` not used yet in this set: `STEM-2.EXT`, `STEM-3.EXT`… on a
-    /// collision (compared without case).
-    pub fn unique_name(&mut self, stem: &str, ext: &str) -> String {
-        let mut name = format!("{stem}.{ext}");
-        let mut n = 2;
-        while self.taken.contains(&name.to_lowercase()) {
-            name = format!("{stem}-{n}.{ext}");
-            n += 1;
-        }
-        self.taken.insert(name.to_lowercase());
-        name
-    }
-
-    /// Writes one file of the set (into the staging folder). The name must come from
-    /// [`OutputDir::unique_name`] or be a fixed name not used twice.
+    /// Writes one file of the set (into the staging folder). Names come from
+    /// `havsim::report::outputs`, unique in the set.
     pub fn put(&mut self, name: &str, bytes: &[u8]) -> Result<()> {
         if !is_plain_name(name) || name == LOCK || name == MANIFEST {
             bail!("internal: output name {name:?} is not a plain file name");
         }
-        if self.names.iter().any(|n| n == name) {
+        if self
+            .names
+            .iter()
+            .any(|n| n.to_lowercase() == name.to_lowercase())
+        {
             bail!("internal: output {name} written twice");
         }
-        self.taken.insert(name.to_lowercase());
         let p = self.staging.join(name);
         let mut f = OpenOptions::new()
             .write(true)
@@ -326,8 +312,7 @@ mod tests {
         let mut o = OutputDir::prepare(&out).unwrap();
         o.put("results.csv", b"old results").unwrap();
         o.put("report.md", b"old report").unwrap();
-        let n = o.unique_name("spectra-old-tool", "svg");
-        o.put(&n, b"<svg/>").unwrap();
+        o.put("spectra-old-tool.svg", b"<svg/>").unwrap();
         o.commit().unwrap();
         // A run that fails part-way: nothing of it is visible.
         let mut o = OutputDir::prepare(&out).unwrap();
@@ -361,21 +346,5 @@ mod tests {
             b"my own report"
         );
         assert!(!d.path().join(LOCK).exists());
-    }
-
-    #[test]
-    fn regression_plot_names_collide() {
-        let d = tempfile::tempdir().unwrap();
-        let mut o = OutputDir::prepare(&d.path().join("o")).unwrap();
-        let a = o.unique_name("spectra-angle-grinder", "svg");
-        let b = o.unique_name("spectra-angle-grinder", "svg");
-        let c = o.unique_name("SPECTRA-angle-grinder", "svg");
-        assert_eq!(a, "spectra-angle-grinder.svg");
-        assert_eq!(b, "spectra-angle-grinder-2.svg");
-        assert_eq!(c, "SPECTRA-angle-grinder-3.svg");
-        for n in [&a, &b, &c] {
-            o.put(n, b"x").unwrap();
-        }
-        assert_eq!(o.commit().unwrap().len(), 3);
     }
 }

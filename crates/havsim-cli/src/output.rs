@@ -1,4 +1,5 @@
-//! Output formats: aligned tables for people, CSV and JSON for programs, and atomic files.
+//! The command's side of output: the `--format` flag, stdout, atomic files, and cleaning up
+//! on a signal. What the tables and reports contain is `havsim::report`'s.
 
 use std::io::Write;
 use std::path::Path;
@@ -18,262 +19,22 @@ pub enum Format {
     Markdown,
 }
 
-/// A table of strings: a header row (with units) and data rows.
-#[derive(Debug, Clone, Default)]
-pub struct Table {
-    /// Column headers, as CSV names (`freq_hz`) — the table format shows `units` too.
-    pub columns: Vec<String>,
-    /// Units per column for the table format (empty for none).
-    pub units: Vec<String>,
-    /// Rows of cells.
-    pub rows: Vec<Vec<String>>,
-}
-
-impl Table {
-    /// A table with these (column, unit) pairs.
-    pub fn new(columns: &[(&str, &str)]) -> Table {
-        Table {
-            columns: columns.iter().map(|c| c.0.to_string()).collect(),
-            units: columns.iter().map(|c| c.1.to_string()).collect(),
-            rows: Vec::new(),
-        }
-    }
-
-    /// Appends a row.
-    pub fn push(&mut self, row: Vec<String>) {
-        self.rows.push(row);
-    }
-
-    /// Column names with their units in `open`…`close`, where they have one.
-    fn headers(&self, open: char, close: char) -> Vec<String> {
-        self.columns
-            .iter()
-            .zip(self.units.iter().chain(std::iter::repeat(&String::new())))
-            .map(|(c, u)| {
-                if u.is_empty() {
-                    c.clone()
-                } else {
-                    format!("{c} {open}{u}{close}")
-                }
-            })
-            .collect()
-    }
-
-    /// Aligned columns: text left, numbers right; units in brackets after the names.
-    pub fn render_text(&self) -> String {
-        let clean;
-        let this = if self
-            .rows
-            .iter()
-            .flatten()
-            .any(|c| c.chars().any(char::is_control))
-        {
-            clean = Table {
-                rows: self
-                    .rows
-                    .iter()
-                    .map(|r| r.iter().map(|c| plain_text(c)).collect())
-                    .collect(),
-                ..self.clone()
-            };
-            &clean
-        } else {
-            self
-        };
-        this.render_text_clean()
-    }
-
-    fn render_text_clean(&self) -> String {
-        let head = self.headers('[', ']');
-        let n = head.len();
-        let mut width: Vec<usize> = head.iter().map(|h| h.chars().count()).collect();
-        for r in &self.rows {
-            for (i, c) in r.iter().enumerate().take(n) {
-                width[i] = width[i].max(c.chars().count());
-            }
-        }
-        let numeric: Vec<bool> = (0..n)
-            .map(|i| {
-                self.rows.iter().all(|r| {
-                    r.get(i).is_none_or(|c| {
-                        c.is_empty()
-                            || c == "-"
-                            || c.trim_start_matches(['+', '-'])
-                                .chars()
-                                .next()
-                                .is_some_and(|ch| ch.is_ascii_digit())
-                    })
-                })
-            })
-            .collect();
-        let mut out = String::new();
-        let line = |cells: &[String], out: &mut String| {
-            let mut parts = Vec::with_capacity(n);
-            for i in 0..n {
-                let c = cells.get(i).map(String::as_str).unwrap_or("");
-                let pad = width[i].saturating_sub(c.chars().count());
-                parts.push(if numeric[i] {
-                    format!("{}{c}", " ".repeat(pad))
-                } else {
-                    format!("{c}{}", " ".repeat(pad))
-                });
-            }
-            out.push_str(parts.join("  ").trim_end());
-            out.push('\n');
-        };
-        line(&head, &mut out);
-        let rule: Vec<String> = width.iter().map(|w| "-".repeat(*w)).collect();
-        out.push_str(&rule.join("  "));
-        out.push('\n');
-        for r in &self.rows {
-            line(r, &mut out);
-        }
-        out
-    }
-
-    /// CSV with the plain column names as header.
-    pub fn render_csv(&self) -> String {
-        let mut out = String::new();
-        out.push_str(
-            &self
-                .columns
-                .iter()
-                .map(|c| csv_cell(c))
-                .collect::<Vec<_>>()
-                .join(","),
-        );
-        out.push('\n');
-        for r in &self.rows {
-            out.push_str(&r.iter().map(|c| csv_cell(c)).collect::<Vec<_>>().join(","));
-            out.push('\n');
-        }
-        out
-    }
-
-    /// A Markdown pipe table, units in the header.
-    pub fn render_markdown(&self) -> String {
-        let head = self.headers('(', ')');
-        let mut out = format!(
-            "| {} |\n|{}|\n",
-            head.join(" | "),
-            vec!["---"; head.len()].join("|")
-        );
-        for r in &self.rows {
-            let cells: Vec<String> = r.iter().map(|c| md_text(c)).collect();
-            out.push_str(&format!("| {} |\n", cells.join(" | ")));
-        }
-        out
-    }
-
-    /// Renders in `format` (JSON is the caller's: it has the typed results).
-    pub fn render(&self, format: Format) -> String {
-        match format {
-            Format::Csv => self.render_csv(),
-            Format::Markdown => self.render_markdown(),
-            Format::Table | Format::Json => self.render_text(),
+impl From<Format> for havsim::report::Format {
+    fn from(f: Format) -> Self {
+        match f {
+            Format::Table => havsim::report::Format::Table,
+            Format::Csv => havsim::report::Format::Csv,
+            Format::Json => havsim::report::Format::Json,
+            Format::Markdown => havsim::report::Format::Markdown,
         }
     }
 }
 
-/// One CSV cell: quoted when it holds a comma, quote, CR or LF (RFC 4180); text that a
-/// spreadsheet would run as a formula (starting with `=`, `+`, `-`, `@`, tab or CR) gets a
-/// leading `'`, as OWASP recommends. Numbers (`-2.9`, `1e-5`) and the missing-value dash stay
-/// as they are, so the columns still read as numbers.
-pub fn csv_cell(c: &str) -> String {
-    let formula =
-        c.starts_with(['=', '+', '-', '@', '\t', '\r']) && c != "-" && c.parse::<f64>().is_err();
-    let c = if formula {
-        format!("'{c}")
-    } else {
-        c.to_string()
-    };
-    if c.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", c.replace('"', "\"\""))
-    } else {
-        c
-    }
-}
-
-/// Text for a Markdown document (a table cell, a heading, a list item): HTML special
-/// characters as entities, Markdown's own punctuation backslash-escaped, line breaks as
-/// spaces, so a name can neither inject markup nor break the table.
-pub fn md_text(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for ch in s.chars() {
-        match ch {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '|' | '\\' | '`' | '*' | '_' | '[' | ']' | '#' | '~' => {
-                out.push('\\');
-                out.push(ch);
-            }
-            '\n' | '\r' | '\t' => out.push(' '),
-            c if c.is_control() => out.push_str(&format!("\\u{{{:x}}}", c as u32)),
-            c => out.push(c),
-        }
-    }
-    out
-}
-
-/// Text for a terminal: control characters (line breaks, escape sequences) shown as `\u{..}`
-/// escapes, so a name cannot break a table's lines or drive the terminal.
-pub fn plain_text(s: &str) -> String {
-    if !s.chars().any(char::is_control) {
-        return s.to_string();
-    }
-    s.chars()
-        .map(|c| {
-            if c.is_control() {
-                format!("\\u{{{:x}}}", c as u32)
-            } else {
-                c.to_string()
-            }
-        })
-        .collect()
-}
-
-/// An error message for a report file: its first line, with everything from the first to the
-/// last double quote (the quoted excerpts, which may be a file's content, quotes inside them
-/// included) replaced by `"…"`, at most 300 characters. The full message goes to stderr only,
-/// so a scenario cannot copy a system file's lines into a report.
-pub fn report_error(msg: &str) -> String {
-    let line = msg.lines().next().unwrap_or("");
-    let out = match (line.find('"'), line.rfind('"')) {
-        (Some(a), Some(b)) if b > a => format!("{}\"…\"{}", &line[..a], &line[b + 1..]),
-        (Some(a), _) => format!("{}\"…", &line[..a]),
-        _ => line.to_string(),
-    };
-    havsim_signal::excerpt_chars(&out, 300)
-}
-
-/// A number with `sig` significant digits, plain notation where readable.
-pub fn sig(x: f64, sig: usize) -> String {
-    if !x.is_finite() {
-        return if x.is_nan() {
-            "-".into()
-        } else if x > 0.0 {
-            "inf".into()
-        } else {
-            "-inf".into()
-        };
-    }
-    if x == 0.0 {
-        return "0".into();
-    }
-    let mag = x.abs().log10().floor() as i32;
-    if !(-4..6).contains(&mag) {
-        return format!("{:.*e}", sig.saturating_sub(1), x);
-    }
-    let decimals = (sig as i32 - 1 - mag).max(0) as usize;
-    format!("{x:.decimals$}")
-}
-
-/// Writes `bytes` to `path` atomically (see [`havsim_signal::write::write_atomic`]: exclusive,
+/// Writes `bytes` to `path` atomically (see [`havsim::signal::write::write_atomic`]: exclusive,
 /// unpredictably named temporary file, fsync, rename), so an interrupted run never leaves a
 /// half-written file and a planted symlink is never followed.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    havsim_signal::write::write_atomic(path, bytes)?;
+    havsim::signal::write::write_atomic(path, bytes)?;
     Ok(())
 }
 
@@ -287,7 +48,7 @@ pub fn remove_outputs_on_signal() {
             Ok(mut signals) => {
                 std::thread::spawn(move || {
                     if let Some(sig) = signals.forever().next() {
-                        havsim_signal::write::remove_pending_outputs();
+                        havsim::signal::write::remove_pending_outputs();
                         std::process::exit(128 + sig);
                     }
                 });
@@ -308,90 +69,9 @@ pub fn print(text: &str) -> Result<()> {
     }
 }
 
-/// Serialises `value` as pretty JSON with a trailing newline.
-pub fn json<T: serde::Serialize>(value: &T) -> Result<String> {
-    let mut s =
-        serde_json::to_string_pretty(value).context("cannot serialise the results as JSON")?;
-    s.push('\n');
-    Ok(s)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn table_aligns_and_csv_quotes() {
-        let mut t = Table::new(&[("glove", ""), ("freq_hz", "Hz")]);
-        t.push(vec!["bare".into(), "12".into()]);
-        t.push(vec!["a,b".into(), "1250".into()]);
-        let text = t.render_text();
-        let lines: Vec<&str> = text.lines().collect();
-        assert_eq!(lines[0], "glove  freq_hz [Hz]");
-        assert_eq!(lines[2], "bare             12");
-        assert_eq!(t.render_csv(), "glove,freq_hz\nbare,12\n\"a,b\",1250\n");
-    }
-
-    #[test]
-    fn regression_formula_injection_in_csv() {
-        let mut t = Table::new(&[("tool", ""), ("change", "%")]);
-        for name in [
-            "=HYPERLINK(\"http://x\")",
-            "+1+1",
-            "-2+3",
-            "@SUM(A1)",
-            "a\rb",
-            "\tx",
-        ] {
-            t.push(vec![name.into(), "-2.9".into()]);
-        }
-        t.push(vec!["ok".into(), "-".into()]);
-        let csv = t.render_csv();
-        let lines: Vec<&str> = csv.split('\n').collect();
-        assert_eq!(lines[1], "\"'=HYPERLINK(\"\"http://x\"\")\",-2.9");
-        assert_eq!(lines[2], "'+1+1,-2.9");
-        assert_eq!(lines[3], "'-2+3,-2.9");
-        assert_eq!(lines[4], "'@SUM(A1),-2.9");
-        assert_eq!(lines[5], "\"a\rb\",-2.9", "a bare CR is quoted");
-        assert_eq!(lines[6], "'\tx,-2.9");
-        assert_eq!(lines[7], "ok,-");
-        assert_eq!(csv_cell("-1e-5"), "-1e-5");
-    }
-
-    #[test]
-    fn regression_markup_injection_in_reports() {
-        let mut t = Table::new(&[("tool", "")]);
-        t.push(vec!["a|b<script>x</script>\n## h".into()]);
-        let md = t.render_markdown();
-        assert_eq!(md.lines().count(), 3, "{md}");
-        assert!(
-            md.contains("a\\|b&lt;script&gt;x&lt;/script&gt; \\#\\# h"),
-            "{md}"
-        );
-        assert!(!md.contains("<script>"));
-        let text = t.render_text();
-        assert_eq!(text.lines().count(), 3, "{text}");
-        assert!(text.contains("\\u{a}"), "{text}");
-        assert_eq!(
-            report_error(
-                "/etc/x: line 2, column \"N=\"D 12\"\": \"dae\\\"mon\" is not a number\nmore"
-            ),
-            "/etc/x: line 2, column \"…\" is not a number"
-        );
-        assert_eq!(
-            havsim_signal::excerpt_chars("root:x:0:0:root:/root:/bin/bash\u{1b}[2J", 12),
-            "root:x:0:0:r…"
-        );
-    }
-
-    #[test]
-    fn sig_digits() {
-        assert_eq!(sig(1.23456, 4), "1.235");
-        assert_eq!(sig(0.000123456, 3), "0.000123");
-        assert_eq!(sig(0.0000123456, 3), "1.23e-5");
-        assert_eq!(sig(144.6389, 5), "144.64");
-        assert_eq!(sig(0.0, 3), "0");
-    }
 
     #[test]
     fn atomic_write_replaces_whole_file() {

@@ -12,6 +12,11 @@
 //! - [`glove_test`]: the virtual ISO 10819-style glove test.
 //! - [`simulate`]: site acceleration time series.
 //! - [`scenario`], [`batch`]: a working day of tools × gloves, in parallel.
+//! - [`report`]: every result as tables, CSV, JSON, Markdown and SVG plots; the files a batch
+//!   writes.
+//!
+//! The stage crates are re-exported ([`model`], [`signal`], [`sim`], [`iso`]), so a user of
+//! the library (the `havsim` command included) depends on this crate alone.
 
 pub mod batch;
 mod error;
@@ -19,8 +24,14 @@ pub mod exposure;
 pub mod glove_test;
 pub mod models;
 pub mod replay;
+pub mod report;
 pub mod response;
 pub mod scenario;
 pub mod simulate;
 
 pub use error::JobError;
+
+pub use havsim_iso as iso;
+pub use havsim_model as model;
+pub use havsim_signal as signal;
+pub use havsim_sim as sim;

@@ -3,10 +3,11 @@
 use std::process::ExitCode;
 
 use anyhow::Result;
-use havsim::exposure::{ExposureReport, ToolSpec, daily_exposure};
+use havsim::exposure::{ToolSpec, daily_exposure};
+use havsim::report::exposure::render;
 
 use super::SignalArgs;
-use crate::output::{self, Format, Table, sig};
+use crate::output::{self, Format};
 
 /// Daily exposure A(8) from several tools: HSE points, whether the action value (EAV) is
 /// reached and the limit value (ELV) exceeded, and the time to reach them.
@@ -39,19 +40,6 @@ pub struct Args {
     format: Format,
 }
 
-/// Hours for tables: `1h51m`, `45m`; past a day `> 24h` (no working day reaches it).
-fn hours(h: f64) -> String {
-    if !h.is_finite() || h > 24.0 {
-        return "> 24h".into();
-    }
-    let m = (h * 60.0).round() as i64;
-    if m >= 60 {
-        format!("{}h{:02}m", m / 60, m % 60)
-    } else {
-        format!("{m}m")
-    }
-}
-
 pub fn run(a: Args) -> Result<ExitCode> {
     let specs = a
         .tools
@@ -65,91 +53,6 @@ pub fn run(a: Args) -> Result<ExitCode> {
         }
     }
     super::report_warnings(&[], &r.warnings);
-    output::print(&render(&r, a.format)?)?;
+    output::print(&render(&r, a.format.into())?)?;
     Ok(ExitCode::SUCCESS)
-}
-
-/// The exposure report in `format`; CSV at full precision with the day as its last row.
-pub fn render(r: &ExposureReport, format: Format) -> Result<String> {
-    if format == Format::Json {
-        return output::json(r);
-    }
-    if format == Format::Csv {
-        let mut t = Table::new(&[
-            ("tool", ""),
-            ("a_hv", ""),
-            ("duration_h", ""),
-            ("a8", ""),
-            ("points", ""),
-            ("time_to_eav_h", ""),
-            ("time_to_elv_h", ""),
-            ("eav_reached", ""),
-            ("elv_exceeded", ""),
-            ("band", ""),
-        ]);
-        // `{}` prints the shortest text that reads back as the same f64
-        for tool in &r.tools {
-            t.push(vec![
-                tool.name.clone(),
-                format!("{}", tool.a_hv),
-                format!("{}", tool.duration_h),
-                format!("{}", tool.a8),
-                format!("{}", tool.points),
-                format!("{}", tool.time_to_eav_h),
-                format!("{}", tool.time_to_elv_h),
-                String::new(),
-                String::new(),
-                String::new(),
-            ]);
-        }
-        t.push(vec![
-            "day".into(),
-            String::new(),
-            format!("{}", r.total_duration_h),
-            format!("{}", r.a8),
-            format!("{}", r.points),
-            format!("{}", r.time_to_eav_h),
-            format!("{}", r.time_to_elv_h),
-            r.eav_reached.to_string(),
-            r.elv_exceeded.to_string(),
-            r.band.clone(),
-        ]);
-        return Ok(t.render_csv());
-    }
-    let mut t = Table::new(&[
-        ("tool", ""),
-        ("a_hv", "m/s2"),
-        ("duration_h", "h"),
-        ("a8", "m/s2"),
-        ("points", ""),
-        ("time_to_eav", ""),
-        ("time_to_elv", ""),
-    ]);
-    for tool in &r.tools {
-        t.push(vec![
-            tool.name.clone(),
-            sig(tool.a_hv, 3),
-            sig(tool.duration_h, 3),
-            format!("{:.2}", tool.a8),
-            format!("{:.0}", tool.points),
-            hours(tool.time_to_eav_h),
-            hours(tool.time_to_elv_h),
-        ]);
-    }
-    let mut out = t.render(format);
-    for tool in &r.tools {
-        if let Some(s) = &tool.signal {
-            out.push_str(&format!("{}\n", super::signal_line(&tool.name, s)));
-        }
-    }
-    out.push_str(&day_text(r));
-    Ok(out)
-}
-
-/// The day in words: A(8), points and band, the verdict, the Annex C line.
-pub fn day_text(r: &ExposureReport) -> String {
-    format!(
-        "\nDaily exposure A(8) = {:.2} m/s2, {:.0} points ({}; EAV 2.5 m/s2 = 100 points, ELV 5 m/s2 = 400 points)\n{}.\n{}\n",
-        r.a8, r.points, r.band, r.verdict, r.blanching
-    )
 }

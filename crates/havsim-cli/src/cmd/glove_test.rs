@@ -3,10 +3,11 @@
 use std::process::ExitCode;
 
 use anyhow::Result;
-use havsim::glove_test::{GLOVE_TEST_NOTE, glove_test, glove_test_simulated};
+use havsim::glove_test::{glove_test, glove_test_simulated};
+use havsim::report::glove_test::render;
 
 use super::{ModelArgs, parse_integrator, report_warnings};
-use crate::output::{self, Format, Table};
+use crate::output::{self, Format};
 
 /// Virtual ISO 10819-style glove test on the model: TR_M and TR_H at the glove's inner palm
 /// surface and, beyond the standard, at the fingers. A model estimate, not a certification.
@@ -33,7 +34,7 @@ pub struct Args {
     seed: u64,
     /// exact or dopri5, for --simulate.
     #[arg(long, default_value = "exact", value_parser = parse_integrator)]
-    integrator: havsim_sim::Integrator,
+    integrator: havsim::sim::Integrator,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
@@ -84,41 +85,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         report_warnings(&[], &warnings);
         results.extend(simulated);
     }
-    if a.format == Format::Json {
-        output::print(&output::json(
-            &serde_json::json!({ "note": GLOVE_TEST_NOTE, "results": results }),
-        )?)?;
-        return Ok(ExitCode::SUCCESS);
-    }
-    let mut t = Table::new(&[
-        ("glove", ""),
-        ("site", ""),
-        ("tr_m", "1"),
-        ("tr_h", "1"),
-        ("passes", ""),
-        ("method", ""),
-    ]);
-    for r in &results {
-        let pass = if r.site == "palm" {
-            if r.passes { "yes" } else { "no" }
-        } else if r.passes {
-            "(yes)"
-        } else {
-            "(no)"
-        };
-        t.push(vec![
-            r.glove.clone(),
-            r.site.clone(),
-            format!("{:.3}", r.tr_m),
-            format!("{:.3}", r.tr_h),
-            pass.into(),
-            r.method.clone(),
-        ]);
-    }
-    let mut out = t.render(a.format);
-    if a.format != Format::Csv {
-        out.push_str(&format!("\n{GLOVE_TEST_NOTE}\nSites are the glove's inner surfaces: palm = z_tp (where the standard's palm adapter sits), fingers = z_tf; the finger rows go beyond the standard, which judges the palm only.\n"));
-    }
+    let out = render(&results, a.format.into())?;
     output::print(&out)?;
     Ok(ExitCode::SUCCESS)
 }

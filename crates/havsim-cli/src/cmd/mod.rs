@@ -28,7 +28,7 @@ pub struct ModelArgs {
 
 impl ModelArgs {
     /// The models these arguments name.
-    pub fn load(&self) -> anyhow::Result<Vec<havsim_model::Model>> {
+    pub fn load(&self) -> anyhow::Result<Vec<havsim::model::Model>> {
         Ok(havsim::models::load_models(
             self.model_file.as_deref(),
             &self.gloves,
@@ -70,8 +70,8 @@ pub struct SignalArgs {
 
 impl SignalArgs {
     /// The reader options these arguments describe.
-    pub fn read_options(&self) -> anyhow::Result<havsim_signal::ReadOptions> {
-        Ok(havsim_signal::ReadOptions {
+    pub fn read_options(&self) -> anyhow::Result<havsim::signal::ReadOptions> {
+        Ok(havsim::signal::ReadOptions {
             channel: self.channel.clone(),
             units: self.units.as_deref().map(str::parse).transpose()?,
             scale: self.scale,
@@ -85,8 +85,8 @@ impl SignalArgs {
 }
 
 /// `exact` or `dopri5`, for clap.
-pub fn parse_integrator(s: &str) -> Result<havsim_sim::Integrator, String> {
-    s.parse::<havsim_sim::Integrator>()
+pub fn parse_integrator(s: &str) -> Result<havsim::sim::Integrator, String> {
+    s.parse::<havsim::sim::Integrator>()
         .map_err(|e| e.to_string())
 }
 
@@ -100,65 +100,29 @@ pub fn report_warnings(notes: &[String], warnings: &[String]) {
     }
 }
 
-/// One line on where a tool's a_hv came from: the signal, and the axis rule (ISO 5349-2).
-pub fn signal_line(tool: &str, s: &havsim::replay::SignalSummary) -> String {
-    let mut line = format!(
-        "{tool}: {} ({} s at {} Hz), a_hv = {} m/s2 from {}",
-        s.source,
-        crate::output::sig(s.duration_s, 4),
-        s.sample_rate_hz,
-        crate::output::sig(s.a_hv, 4),
-        s.a_hv_method
-    );
-    if let Some(axes) = axes_text(s) {
-        line.push_str(&format!(" ({axes})"));
+/// `--site` values, or `default` when none are given.
+pub fn parse_sites(
+    list: &[String],
+    default: &[havsim::model::Site],
+) -> anyhow::Result<Vec<havsim::model::Site>> {
+    if list.is_empty() {
+        return Ok(default.to_vec());
     }
-    line
-}
-
-/// The handle's per-axis a_hw of a tri-axial signal, for people: `a_hw,x = 1.234, ... m/s2`.
-pub fn axes_text(s: &havsim::replay::SignalSummary) -> Option<String> {
-    let axes = s.axes.as_ref()?;
-    let parts: Vec<String> = axes
-        .iter()
-        .zip(["x", "y", "z"])
-        .map(|(a, n)| format!("a_hw,{n} = {}", crate::output::sig(a.a_hw, 4)))
-        .collect();
-    Some(format!("{} m/s2", parts.join(", ")))
-}
-
-/// CSV columns for the handle's axes and a_hv (`a_hw_x`, `a_hw_y`, `a_hw_z`, `a_hv`).
-pub const AXIS_COLUMNS: [(&str, &str); 4] = [
-    ("a_hw_x", "m/s2"),
-    ("a_hw_y", "m/s2"),
-    ("a_hw_z", "m/s2"),
-    ("a_hv", "m/s2"),
-];
-
-/// The [`AXIS_COLUMNS`] cells of a row: filled on handle rows (the axes only for tri-axial
-/// signals), empty elsewhere; full precision.
-pub fn axis_cells(s: &havsim::replay::SignalSummary, handle_row: bool) -> Vec<String> {
-    if !handle_row {
-        return vec![String::new(); 4];
-    }
-    let mut cells: Vec<String> = match &s.axes {
-        Some(axes) => axes.iter().map(|a| format!("{}", a.a_hw)).collect(),
-        None => vec![String::new(); 3],
-    };
-    cells.push(format!("{}", s.a_hv));
-    cells
+    list.iter()
+        .map(|s| s.parse().map_err(anyhow::Error::msg))
+        .collect()
 }
 
 /// The output format a signal file's extension names: `.wav` or `.csv`, nothing else.
-pub fn output_format(path: &std::path::Path) -> anyhow::Result<havsim_signal::write::Format> {
+pub fn output_format(path: &std::path::Path) -> anyhow::Result<havsim::signal::write::Format> {
     match path
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase)
         .as_deref()
     {
-        Some("wav") => Ok(havsim_signal::write::Format::Wav),
-        Some("csv") => Ok(havsim_signal::write::Format::Csv),
+        Some("wav") => Ok(havsim::signal::write::Format::Wav),
+        Some("csv") => Ok(havsim::signal::write::Format::Csv),
         _ => anyhow::bail!(
             "{}: give the output a .wav (32-bit float) or .csv name",
             path.display()

@@ -5,12 +5,12 @@ use std::process::ExitCode;
 
 use anyhow::Result;
 use havsim::JobError;
+use havsim::model::Site;
+use havsim::signal::write::{CsvWriter, Format as OutFormat, WavWriter};
 use havsim::simulate::{channel_names, simulate};
-use havsim_model::Site;
-use havsim_signal::write::{CsvWriter, Format as OutFormat, WavWriter};
 
+use super::parse_sites;
 use super::{ModelArgs, SignalArgs, parse_integrator, report_warnings};
-use crate::cmd::transmissibility::parse_sites;
 
 /// Write the simulated site acceleration time series (m/s²): float WAV, one channel per series,
 /// or CSV with a time column. The first series is the handle.
@@ -32,7 +32,7 @@ pub struct Args {
     sites: Vec<String>,
     /// exact or dopri5 (the ode_solvers reference; slow).
     #[arg(long, default_value = "exact", value_parser = parse_integrator)]
-    integrator: havsim_sim::Integrator,
+    integrator: havsim::sim::Integrator,
     /// Output file, .wav (32-bit float) or .csv.
     #[arg(short, long, value_name = "OUT.wav|OUT.csv")]
     output: PathBuf,
@@ -45,7 +45,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     }
     let models = gloves.load()?;
     let sites = parse_sites(&a.sites, &[Site::Fingers, Site::Palm, Site::Forearm])?;
-    let mut src = havsim_signal::open(&a.signal, &a.read.read_options()?)?;
+    let mut src = havsim::signal::open(&a.signal, &a.read.read_options()?)?;
     let fs = src.info().sample_rate_hz;
     let names = channel_names(&models, &sites);
     let name_refs: Vec<&str> = names.iter().map(String::as_str).collect();

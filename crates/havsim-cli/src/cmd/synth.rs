@@ -4,8 +4,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Result;
-use havsim_signal::synth::{Profile, ProfileParams, Synth};
-use havsim_signal::write::write_source;
+use havsim::signal::synth::{Profile, ProfileParams, Synth};
+use havsim::signal::write::write_source;
 
 /// Generate a synthetic tool signal (32-bit float WAV in m/s², or CSV). The same seed gives
 /// byte-identical output.
@@ -70,10 +70,10 @@ pub fn run(a: Args) -> Result<ExitCode> {
         p.rpm = r;
     }
     let format = super::output_format(&a.output)?;
-    havsim_signal::write::check_writable(&a.output)?;
-    if format == havsim_signal::write::Format::Wav {
+    havsim::signal::write::check_writable(&a.output)?;
+    if format == havsim::signal::write::Format::Wav {
         // Before the measuring pass, which alone takes minutes for such lengths.
-        havsim_signal::write::check_wav_fits(&a.output, p.frames(), 1)?;
+        havsim::signal::write::check_wav_fits(&a.output, p.frames(), 1)?;
     }
     let mut synth = Synth::new(profile, p)?;
     let report = write_source(&mut synth, &a.output, format)?;

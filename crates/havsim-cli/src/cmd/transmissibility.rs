@@ -4,12 +4,12 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Result, bail};
-use havsim::response::{TransmissibilityPoint, default_sweep, log_sweep, transmissibility};
-use havsim_model::{Model, Site};
+use havsim::model::Site;
+use havsim::report::response::{fig4_svg, render};
+use havsim::response::{default_sweep, log_sweep, transmissibility};
 
-use super::ModelArgs;
-use crate::output::{self, Format, Table, sig};
-use crate::plot::{Panel, Series, log_log_panels};
+use super::{ModelArgs, parse_sites};
+use crate::output::{self, Format};
 
 /// Frequency response of each site to the handle's motion, |T| = a_site / a_handle.
 #[derive(clap::Args, Debug)]
@@ -63,50 +63,9 @@ fn parse_freqs(list: &[String]) -> Result<Vec<f64>> {
         .collect()
 }
 
-pub(crate) fn parse_sites(list: &[String], default: &[Site]) -> Result<Vec<Site>> {
-    if list.is_empty() {
-        return Ok(default.to_vec());
-    }
-    list.iter()
-        .map(|s| s.parse::<Site>().map_err(anyhow::Error::msg))
-        .collect()
-}
-
-/// The seed paper's Fig. 4: one log-log panel per site, one line per glove.
-pub fn fig4_svg(
-    models: &[Model],
-    sites: &[Site],
-    rows: &[TransmissibilityPoint],
-) -> Result<String> {
-    let panels: Vec<Panel> = sites
-        .iter()
-        .map(|s| Panel {
-            title: s.to_string(),
-            series: models
-                .iter()
-                .filter(|m| m.coordinate_of(*s).is_some())
-                .map(|m| Series {
-                    name: m.name.clone(),
-                    points: rows
-                        .iter()
-                        .filter(|r| r.glove == m.name && r.site == s.as_str())
-                        .map(|r| (r.freq_hz, r.magnitude))
-                        .collect(),
-                })
-                .collect(),
-        })
-        .collect();
-    log_log_panels(
-        "Transmissibility |a_site / a_handle| (model estimate)",
-        "frequency (Hz)",
-        "transmissibility",
-        &panels,
-    )
-}
-
 pub fn run(a: Args) -> Result<ExitCode> {
     if let Some(p) = &a.plot {
-        havsim_signal::write::check_writable(p)?;
+        havsim::signal::write::check_writable(p)?;
     }
     let models = a.models.load()?;
     let sites = parse_sites(&a.sites, &[Site::Fingers, Site::Palm, Site::Forearm])?;
@@ -124,39 +83,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         output::write_atomic(path, svg.as_bytes())?;
         eprintln!("havsim: wrote {}", path.display());
     }
-    let text = match a.format {
-        Format::Json => output::json(&serde_json::json!({
-            "quantity": "transmissibility T_site = a_site / a_handle (model estimate)",
-            "model": models.first().map(|m| m.model_name.clone()),
-            "results": rows,
-        }))?,
-        f => {
-            let mut t = Table::new(&[
-                ("glove", ""),
-                ("site", ""),
-                ("freq_hz", "Hz"),
-                ("magnitude", "1"),
-                ("phase_deg", "deg"),
-            ]);
-            for r in &rows {
-                let (freq, mag, ph) = if f == Format::Csv {
-                    (
-                        format!("{}", r.freq_hz),
-                        format!("{:.8e}", r.magnitude),
-                        format!("{:.4}", r.phase_deg),
-                    )
-                } else {
-                    (
-                        sig(r.freq_hz, 4),
-                        sig(r.magnitude, 5),
-                        format!("{:.1}", r.phase_deg),
-                    )
-                };
-                t.push(vec![r.glove.clone(), r.site.clone(), freq, mag, ph]);
-            }
-            t.render(f)
-        }
-    };
+    let text = render(&models, &rows, a.format.into())?;
     output::print(&text)?;
     Ok(ExitCode::SUCCESS)
 }

@@ -1,6 +1,6 @@
 //! SVG plots (plotters, SVG backend: no system libraries, no fonts needed).
 
-use anyhow::{Result, anyhow};
+use super::ReportError;
 use plotters::prelude::*;
 
 /// One line on a panel.
@@ -34,13 +34,18 @@ pub fn colour(i: usize) -> RGBColor {
     C[i % C.len()]
 }
 
-fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
-    anyhow!("cannot draw the plot: {e:?}")
+fn err<E: std::fmt::Debug>(e: E) -> ReportError {
+    ReportError::Plot(format!("{e:?}"))
 }
 
 /// Panels side by side (up to three per row), each with log-x and log-y axes: the layout of the
 /// seed paper's Fig. 4. Returns the SVG text.
-pub fn log_log_panels(title: &str, x_desc: &str, y_desc: &str, panels: &[Panel]) -> Result<String> {
+pub fn log_log_panels(
+    title: &str,
+    x_desc: &str,
+    y_desc: &str,
+    panels: &[Panel],
+) -> Result<String, ReportError> {
     let cols = panels.len().clamp(1, 3);
     let rows = panels.len().div_ceil(cols).max(1);
     let (w, h) = (420 * cols as u32, 360 * rows as u32 + 40);
@@ -80,7 +85,7 @@ pub fn log_log_panels(title: &str, x_desc: &str, y_desc: &str, panels: &[Panel])
                 .configure_mesh()
                 .x_desc(x_desc)
                 .y_desc(y_desc)
-                .y_label_formatter(&|v| crate::output::sig(*v, 2))
+                .y_label_formatter(&|v| super::sig(*v, 2))
                 .draw()
                 .map_err(err)?;
             for (i, s) in panel.series.iter().enumerate() {
@@ -118,7 +123,7 @@ pub fn grouped_bars(
     y_desc: &str,
     categories: &[String],
     series: &[(String, Vec<f64>)],
-) -> Result<String> {
+) -> Result<String, ReportError> {
     let mut svg = String::new();
     {
         let root =

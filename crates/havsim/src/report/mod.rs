@@ -1,0 +1,48 @@
+//! Reports: every job's results as tables, CSV, JSON, Markdown and SVG plots.
+//!
+//! They live in the library, not in the command, so that the `havsim` binary, the Python
+//! package and the HTML report print the same numbers the same way. Each renderer takes a job's
+//! typed result and returns text; nothing here computes physics.
+//!
+//! - [`table`]: [`Table`] (aligned text, CSV, Markdown), number formatting ([`sig`]) and the
+//!   escaping each format needs (names come from users).
+//! - [`plot`]: SVG plots (plotters' SVG backend: no system libraries).
+//! - [`model`], [`replay`], [`exposure`], [`response`], [`glove_test`], [`batch`]: one
+//!   renderer per job.
+//! - [`outputs`]: the files a batch writes, as a registry of [`outputs::BatchOutput`]s; a new
+//!   batch output is one impl added to [`outputs::registry`].
+
+pub mod batch;
+pub mod exposure;
+pub mod glove_test;
+pub mod model;
+pub mod outputs;
+pub mod plot;
+pub mod replay;
+pub mod response;
+pub mod table;
+
+pub use table::{Format, Table, csv_cell, json, md_text, plain_text, report_error, sig};
+
+/// Why a report could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// plotters failed to draw (an internal error: the data are checked before).
+    #[error("cannot draw the plot: {0}")]
+    Plot(String),
+    /// The results could not be serialised.
+    #[error("cannot serialise the results as JSON: {0}")]
+    Json(#[from] serde_json::Error),
+}
+
+/// Each distinct name once, in order of first appearance (sites of a result's rows, for the
+/// panels and bars of a plot).
+pub fn distinct<'a>(names: impl IntoIterator<Item = &'a String>) -> Vec<String> {
+    let mut v: Vec<String> = Vec::new();
+    for n in names {
+        if !v.contains(n) {
+            v.push(n.clone());
+        }
+    }
+    v
+}

@@ -1,0 +1,80 @@
+//! Transmissibility sweeps: the seed paper's Fig. 4 as SVG, and the table of |T| and phase.
+
+use havsim_model::{Model, Site};
+
+use super::plot::{Panel, Series, log_log_panels};
+use super::{Format, ReportError, Table, json, sig};
+use crate::response::TransmissibilityPoint;
+
+/// The seed paper's Fig. 4: one log-log panel per site, one line per glove.
+pub fn fig4_svg(
+    models: &[Model],
+    sites: &[Site],
+    rows: &[TransmissibilityPoint],
+) -> Result<String, ReportError> {
+    let panels: Vec<Panel> = sites
+        .iter()
+        .map(|s| Panel {
+            title: s.to_string(),
+            series: models
+                .iter()
+                .filter(|m| m.coordinate_of(*s).is_some())
+                .map(|m| Series {
+                    name: m.name.clone(),
+                    points: rows
+                        .iter()
+                        .filter(|r| r.glove == m.name && r.site == s.as_str())
+                        .map(|r| (r.freq_hz, r.magnitude))
+                        .collect(),
+                })
+                .collect(),
+        })
+        .collect();
+    log_log_panels(
+        "Transmissibility |a_site / a_handle| (model estimate)",
+        "frequency (Hz)",
+        "transmissibility",
+        &panels,
+    )
+}
+
+/// The sweep in `format`: one row per glove, site and frequency (CSV at full precision).
+pub fn render(
+    models: &[Model],
+    rows: &[TransmissibilityPoint],
+    format: Format,
+) -> Result<String, ReportError> {
+    Ok(match format {
+        Format::Json => json(&serde_json::json!({
+            "quantity": "transmissibility T_site = a_site / a_handle (model estimate)",
+            "model": models.first().map(|m| m.model_name.clone()),
+            "results": rows,
+        }))?,
+        f => {
+            let mut t = Table::new(&[
+                ("glove", ""),
+                ("site", ""),
+                ("freq_hz", "Hz"),
+                ("magnitude", "1"),
+                ("phase_deg", "deg"),
+            ]);
+            for r in rows {
+                let (freq, mag, ph) = if f == Format::Csv {
+                    (
+                        format!("{}", r.freq_hz),
+                        format!("{:.8e}", r.magnitude),
+                        format!("{:.4}", r.phase_deg),
+                    )
+                } else {
+                    (
+                        sig(r.freq_hz, 4),
+                        sig(r.magnitude, 5),
+                        format!("{:.1}", r.phase_deg),
+                    )
+                };
+                t.push(vec![r.glove.clone(), r.site.clone(), freq, mag, ph]);
+            }
+            t.render(f)
+        }
+    })
+}
