@@ -288,12 +288,18 @@ impl BatchOutput for MarkdownReport {
     }
     fn write(&self, r: &BatchReport, files: &mut OutputFiles) -> Result<(), ReportError> {
         let mut md = super::batch::render(r.result, Format::Markdown)?;
-        if let Ok(tests) = &r.glove_test {
-            md.push_str(&format!(
+        match &r.glove_test {
+            Ok(tests) => md.push_str(&format!(
                 "\n## Virtual ISO 10819-style glove test\n\nAt the glove's inner surfaces: palm = z_tp (the standard's palm adapter), fingers = z_tf (beyond the standard).\n\n{}\n{}\n",
                 super::glove_test::summary_table(tests).render_markdown(),
                 GLOVE_TEST_NOTE
-            ));
+            )),
+            // a bare-only scenario has nothing to test; any other failure is said, not dropped
+            Err(e) if r.models.iter().any(|m| m.glove.is_some()) => md.push_str(&format!(
+                "\n## Virtual ISO 10819-style glove test\n\nNot run: {}\n",
+                md_text(e)
+            )),
+            Err(_) => {}
         }
         md.push_str("\n## Plots\n\n![transmissibility](transmissibility.svg)\n\n");
         for (tool, (spectra_name, bars_name)) in r.result.tools.iter().zip(&r.tool_plots) {
