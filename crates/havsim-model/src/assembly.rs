@@ -1,15 +1,16 @@
 //! Assembly of M, C, K, k_in and c_in from a network (`model.md`, "Elements").
 //!
-//! Each element has deflection δ = vᵀq + v_h·z_hh. Its energy ½·k·δ² and Rayleigh function
-//! ½·c·δ̇² add k·v·vᵀ to K and c·v·vᵀ to C, and −k·v·v_h to k_in (−c·v·v_h to c_in), so that
-//! M q̈ + C q̇ + K q = c_in ż_hh + k_in z_hh. That is all the assembly there is.
+//! Each element has deflection δ = vᵀq + Σ_j v_j·u_j over the handle inputs u_j (z_hh alone by
+//! default). Its energy ½·k·δ² and Rayleigh function ½·c·δ̇² add k·v·vᵀ to K and c·v·vᵀ to C,
+//! and −k·v·v_j to column j of k_in (−c·v·v_j to c_in), so that
+//! M q̈ + C q̇ + K q = c_in u̇ + k_in u. That is all the assembly there is.
 
 use std::collections::BTreeMap;
 
 use nalgebra::{DMatrix, DVector};
 
 use crate::error::ModelError;
-use crate::file::{Coefficient, CoordinateKind, HANDLE, Network, Parameter, Unit};
+use crate::file::{Coefficient, CoordinateKind, Network, Parameter, Unit};
 
 /// A coordinate of an assembled model.
 #[derive(Debug, Clone, PartialEq)]
@@ -41,8 +42,8 @@ pub struct Element {
     pub c: f64,
     /// Coefficients of the coordinates in δ (matrix order).
     pub v: DVector<f64>,
-    /// Coefficient of the handle displacement z_hh in δ.
-    pub v_handle: f64,
+    /// Coefficient of each handle input (z_hh by default) in δ, in input order.
+    pub v_inputs: Vec<f64>,
 }
 
 /// The second-order matrices of a model.
@@ -54,10 +55,10 @@ pub struct Matrices {
     pub c: DMatrix<f64>,
     /// Stiffness matrix.
     pub k: DMatrix<f64>,
-    /// Stiffness input vector: force per unit handle displacement.
-    pub k_in: DVector<f64>,
-    /// Damping input vector: force per unit handle velocity.
-    pub c_in: DVector<f64>,
+    /// Stiffness input matrix, one column per handle input: force per unit displacement.
+    pub k_in: DMatrix<f64>,
+    /// Damping input matrix, one column per handle input: force per unit velocity.
+    pub c_in: DMatrix<f64>,
 }
 
 pub(crate) struct Assembled {
@@ -106,7 +107,11 @@ fn unit_error(p: &Parameter, name: &str, role: &str, expected: Unit) -> ModelErr
     )
 }
 
-pub(crate) fn assemble(network: &Network, lookup: &Lookup<'_>) -> Result<Assembled, ModelError> {
+pub(crate) fn assemble(
+    network: &Network,
+    inputs: &[String],
+    lookup: &Lookup<'_>,
+) -> Result<Assembled, ModelError> {
     let file = lookup.model_file;
     let n = network.coordinates.len();
     if n == 0 {
@@ -161,14 +166,14 @@ pub(crate) fn assemble(network: &Network, lookup: &Lookup<'_>) -> Result<Assembl
 
     let mut k = DMatrix::zeros(n, n);
     let mut c = DMatrix::zeros(n, n);
-    let mut k_in = DVector::zeros(n);
-    let mut c_in = DVector::zeros(n);
+    let mut k_in = DMatrix::zeros(n, inputs.len());
+    let mut c_in = DMatrix::zeros(n, inputs.len());
     let mut connected = vec![false; n];
     let mut elements = Vec::with_capacity(network.elements.len());
     for spec in &network.elements {
         let what = format!("element '{}'", spec.name);
         let mut v = DVector::zeros(n);
-        let mut v_handle = 0.0;
+        let mut v_inputs = vec![0.0; inputs.len()];
         // An element is rotational when it acts on rotations alone with plain numbers; a lever
         // arm (a length parameter) turns a rotation into a displacement.
         let mut translational = false;
@@ -184,8 +189,8 @@ pub(crate) fn assemble(network: &Network, lookup: &Lookup<'_>) -> Result<Assembl
                     sign * p.value
                 }
             };
-            if coord == HANDLE {
-                v_handle += value;
+            if let Some(j) = inputs.iter().position(|i| i == coord) {
+                v_inputs[j] += value;
                 translational = true;
             } else if let Some(&i) = index.get(coord.as_str()) {
                 v[i] += value;
@@ -214,8 +219,12 @@ pub(crate) fn assemble(network: &Network, lookup: &Lookup<'_>) -> Result<Assembl
         }
         k += kp.value * &v * v.transpose();
         c += cp.value * &v * v.transpose();
-        k_in -= kp.value * v_handle * &v;
-        c_in -= cp.value * v_handle * &v;
+        for (j, &v_input) in v_inputs.iter().enumerate() {
+            let mut k_col = k_in.column_mut(j);
+            k_col -= kp.value * v_input * &v;
+            let mut c_col = c_in.column_mut(j);
+            c_col -= cp.value * v_input * &v;
+        }
         elements.push(Element {
             name: spec.name.clone(),
             k_name: spec.k.clone(),
@@ -223,7 +232,7 @@ pub(crate) fn assemble(network: &Network, lookup: &Lookup<'_>) -> Result<Assembl
             c_name: spec.c.clone(),
             c: cp.value,
             v,
-            v_handle,
+            v_inputs,
         });
     }
     if let Some(i) = connected.iter().position(|&x| !x) {

@@ -161,14 +161,19 @@ pub struct ElementSpec {
     pub k: String,
     /// Damping parameter name.
     pub c: String,
-    /// Deflection δ = Σ coefficient × coordinate; the key [`HANDLE`] stands for the handle input.
+    /// Deflection δ = Σ coefficient × coordinate; a key naming one of the file's inputs
+    /// ([`HANDLE`] by default) stands for that prescribed handle displacement.
     pub deflection: Vec<(String, Coefficient)>,
     /// Line in the file.
     pub line: usize,
 }
 
-/// The name of the prescribed handle displacement in deflections.
+/// The name of the prescribed handle displacement in deflections: the single input of a model
+/// file that names no `inputs`.
 pub const HANDLE: &str = "z_hh";
+
+/// Most handle inputs a model may name (x, y and z of a handle, with room to spare).
+pub const MAX_INPUTS: usize = 6;
 
 /// One network: coordinates and elements.
 #[derive(Debug, Clone, PartialEq)]
@@ -197,6 +202,15 @@ pub struct ModelFile {
     pub bare: Network,
     /// The network with a glove (uses glove parameters too).
     pub gloved: Option<Network>,
+    /// Every site the networks declare, in report order (`[model] sites`, else the bare
+    /// network's sites in coordinate order followed by those only the gloved one has).
+    pub sites: Vec<crate::Site>,
+    /// The sites a job evaluates when the user names none (`[model] default_sites`, else the
+    /// bare network's sites in report order).
+    pub default_sites: Vec<crate::Site>,
+    /// The prescribed handle displacements, in input order (`[model] inputs`, else [`HANDLE`]
+    /// alone): column j of the input matrices belongs to input j.
+    pub inputs: Vec<String>,
 }
 
 /// A parsed glove file.
@@ -215,7 +229,7 @@ pub struct Glove {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawModelFile {
-    model: RawHeader,
+    model: RawModelHeader,
     parameters: BTreeMap<Spanned<String>, Spanned<RawParameter>>,
     bare: RawNetwork,
     gloved: Option<RawNetwork>,
@@ -234,6 +248,17 @@ struct RawHeader {
     name: String,
     #[serde(default)]
     description: String,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawModelHeader {
+    name: String,
+    #[serde(default)]
+    description: String,
+    sites: Option<Spanned<Vec<String>>>,
+    default_sites: Option<Spanned<Vec<String>>>,
+    inputs: Option<Spanned<Vec<String>>>,
 }
 
 #[derive(Deserialize)]
@@ -432,7 +457,12 @@ fn parse_parameters(
     Ok(out)
 }
 
-fn parse_network(file: &str, text: &str, raw: RawNetwork) -> Result<Network, ModelError> {
+fn parse_network(
+    file: &str,
+    text: &str,
+    raw: RawNetwork,
+    inputs: &[String],
+) -> Result<Network, ModelError> {
     if raw.coordinates.len() > MAX_COORDINATES {
         let line = line_of(text, raw.coordinates[MAX_COORDINATES].span().start);
         return Err(ModelError::new(
@@ -459,11 +489,14 @@ fn parse_network(file: &str, text: &str, raw: RawNetwork) -> Result<Network, Mod
     for c in raw.coordinates {
         let line = line_of(text, c.span().start);
         let c = c.into_inner();
-        if c.name == HANDLE {
+        if inputs.contains(&c.name) {
             return Err(ModelError::new(
                 file,
                 Some(line),
-                format!("'{HANDLE}' is the handle input, not a coordinate; rename the coordinate"),
+                format!(
+                    "'{}' is a handle input, not a coordinate; rename the coordinate",
+                    c.name
+                ),
             ));
         }
         if coordinates.iter().any(|o| o.name == c.name) {
@@ -499,7 +532,7 @@ fn parse_network(file: &str, text: &str, raw: RawNetwork) -> Result<Network, Mod
         }
         let site = match c.site {
             None => None,
-            Some(s) => Some(s.parse::<crate::Site>().map_err(|e| {
+            Some(s) => Some(crate::Site::new(&s).map_err(|e| {
                 ModelError::new(file, Some(line), format!("coordinate '{}': {e}", c.name))
             })?),
         };
@@ -533,15 +566,16 @@ fn parse_network(file: &str, text: &str, raw: RawNetwork) -> Result<Network, Mod
         }
         let mut deflection = Vec::new();
         for (coord, coef) in e.deflection {
-            if coord != HANDLE && !coordinates.iter().any(|c| c.name == coord) {
+            if !inputs.contains(&coord) && !coordinates.iter().any(|c| c.name == coord) {
                 let known: Vec<&str> = coordinates.iter().map(|c| c.name.as_str()).collect();
                 return Err(ModelError::new(
                     file,
                     Some(line),
                     format!(
-                        "element '{}': unknown coordinate '{coord}' in its deflection (coordinates: {}, and {HANDLE} for the handle)",
+                        "element '{}': unknown coordinate '{coord}' in its deflection (coordinates: {}, and {} for the handle)",
                         e.name,
-                        known.join(", ")
+                        known.join(", "),
+                        inputs.join(", ")
                     ),
                 ));
             }
@@ -592,6 +626,119 @@ fn parse_network(file: &str, text: &str, raw: RawNetwork) -> Result<Network, Mod
     })
 }
 
+/// `[model] inputs`: distinct names, like coordinates'; default the one handle input.
+fn parse_inputs(
+    file: &str,
+    text: &str,
+    raw: Option<Spanned<Vec<String>>>,
+) -> Result<Vec<String>, ModelError> {
+    let Some(raw) = raw else {
+        return Ok(vec![HANDLE.to_string()]);
+    };
+    let line = Some(line_of(text, raw.span().start));
+    let names = raw.into_inner();
+    let err = |m: String| ModelError::new(file, line, format!("key 'model.inputs': {m}"));
+    if names.is_empty() || names.len() > MAX_INPUTS {
+        return Err(err(format!(
+            "give from 1 to {MAX_INPUTS} input names, not {}",
+            names.len()
+        )));
+    }
+    for (i, n) in names.iter().enumerate() {
+        let valid = n.starts_with(|c: char| c.is_ascii_alphabetic())
+            && n.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+        if !valid {
+            return Err(err(format!(
+                "'{n}' is not an input name: use letters, digits and '_', starting with a letter"
+            )));
+        }
+        if names[..i].contains(n) {
+            return Err(err(format!("input '{n}' is named twice")));
+        }
+    }
+    Ok(names)
+}
+
+/// `[model] sites` and `default_sites`, checked against the sites the networks declare.
+fn parse_site_lists(
+    file: &str,
+    text: &str,
+    bare: &Network,
+    gloved: Option<&Network>,
+    sites: Option<Spanned<Vec<String>>>,
+    default_sites: Option<Spanned<Vec<String>>>,
+) -> Result<(Vec<crate::Site>, Vec<crate::Site>), ModelError> {
+    use crate::Site;
+    let of = |n: &Network| -> Vec<Site> { n.coordinates.iter().filter_map(|c| c.site).collect() };
+    let mut declared = of(bare);
+    for s in gloved.map(of).unwrap_or_default() {
+        if !declared.contains(&s) {
+            declared.push(s);
+        }
+    }
+    let list = |key: &str, raw: Spanned<Vec<String>>| -> Result<Vec<Site>, ModelError> {
+        let line = Some(line_of(text, raw.span().start));
+        let err = |m: String| ModelError::new(file, line, format!("key 'model.{key}': {m}"));
+        let mut out: Vec<Site> = Vec::new();
+        for name in raw.into_inner() {
+            let site = Site::new(&name).map_err(&err)?;
+            if out.contains(&site) {
+                return Err(err(format!("site '{site}' is listed twice")));
+            }
+            if !declared.contains(&site) {
+                return Err(err(format!(
+                    "no coordinate reports site '{site}' (the coordinates' sites are {})",
+                    crate::site::list(&declared)
+                )));
+            }
+            out.push(site);
+        }
+        Ok(out)
+    };
+    let order = match sites {
+        None => declared.clone(),
+        Some(raw) => {
+            let line = Some(line_of(text, raw.span().start));
+            let order = list("sites", raw)?;
+            if let Some(missing) = declared.iter().find(|s| !order.contains(s)) {
+                return Err(ModelError::new(
+                    file,
+                    line,
+                    format!(
+                        "key 'model.sites': site '{missing}' of a coordinate is not listed; list every site once, in report order"
+                    ),
+                ));
+            }
+            order
+        }
+    };
+    let defaults = match default_sites {
+        None => {
+            // A bare network without sites: every site (the gloved ones) is the default.
+            let bare_sites = of(bare);
+            let d: Vec<Site> = order
+                .iter()
+                .copied()
+                .filter(|s| bare_sites.contains(s))
+                .collect();
+            if d.is_empty() { order.clone() } else { d }
+        }
+        Some(raw) => {
+            let line = Some(line_of(text, raw.span().start));
+            let defaults = list("default_sites", raw)?;
+            if defaults.is_empty() {
+                return Err(ModelError::new(
+                    file,
+                    line,
+                    "key 'model.default_sites': the list is empty; name at least one site",
+                ));
+            }
+            defaults
+        }
+    };
+    Ok((order, defaults))
+}
+
 impl ModelFile {
     /// The built-in bent-arm model (`data/bent-arm.toml`, embedded in the binary).
     pub fn builtin() -> ModelFile {
@@ -615,11 +762,20 @@ impl ModelFile {
     pub fn parse(text: &str, file: &str) -> Result<ModelFile, ModelError> {
         let raw: RawModelFile = toml::from_str(text).map_err(|e| toml_error(file, text, e))?;
         let parameters = parse_parameters(file, text, raw.parameters)?;
-        let bare = parse_network(file, text, raw.bare)?;
+        let inputs = parse_inputs(file, text, raw.model.inputs)?;
+        let bare = parse_network(file, text, raw.bare, &inputs)?;
         let gloved = raw
             .gloved
-            .map(|g| parse_network(file, text, g))
+            .map(|g| parse_network(file, text, g, &inputs))
             .transpose()?;
+        let (sites, default_sites) = parse_site_lists(
+            file,
+            text,
+            &bare,
+            gloved.as_ref(),
+            raw.model.sites,
+            raw.model.default_sites,
+        )?;
         Ok(ModelFile {
             file: file.to_string(),
             name: raw.model.name,
@@ -627,23 +783,20 @@ impl ModelFile {
             parameters,
             bare,
             gloved,
+            sites,
+            default_sites,
+            inputs,
         })
     }
 }
 
-/// Names of the gloves built into havsim, besides `bare`.
-pub const BUILTIN_GLOVES: &[&str] = &["air-bladder", "gel-filled"];
-
 impl Glove {
-    /// A built-in glove by name (`air-bladder`, `gel-filled`).
+    /// A built-in glove by name (see [`crate::BUILTIN_GLOVES`]).
     pub fn builtin(name: &str) -> Option<Glove> {
-        let text = match name {
-            "air-bladder" => include_str!("../data/gloves/air-bladder.toml"),
-            "gel-filled" => include_str!("../data/gloves/gel-filled.toml"),
-            _ => return None,
-        };
-        match Glove::parse(text, &format!("<built-in {name}.toml>")) {
+        let g = crate::builtin_glove(name)?;
+        match Glove::parse(g.toml, &format!("<built-in {name}.toml>")) {
             Ok(g) => Some(g),
+            // The embedded files are checked by the crate's tests; failing here is a build defect.
             Err(e) => panic!("the embedded glove file is invalid: {e}"),
         }
     }
@@ -678,7 +831,7 @@ impl Glove {
 
     /// A glove from what a user typed: `bare` (no glove: `None`), a built-in name, or a path.
     pub fn resolve(spec: &str) -> Result<Option<Glove>, ModelError> {
-        if spec == "bare" {
+        if spec == crate::BARE {
             return Ok(None);
         }
         if let Some(g) = Glove::builtin(spec) {
@@ -693,7 +846,7 @@ impl Glove {
             None,
             format!(
                 "no such glove: not 'bare', not a built-in glove ({}), and no file of that name",
-                BUILTIN_GLOVES.join(", ")
+                crate::builtin_glove_names()
             ),
         ))
     }

@@ -10,88 +10,33 @@
 //! ```
 //! use havsim_model::{Model, Site};
 //! let bare = Model::for_glove("bare").unwrap();
-//! let t = bare.transmissibility(Site::Fingers, 12.0).unwrap();
+//! let t = bare.transmissibility(Site::FINGERS, 12.0).unwrap();
+//! assert_eq!(bare.default_sites(), [Site::FINGERS, Site::PALM, Site::FOREARM]);
 //! assert!(t.norm() > 1.0); // the first finger resonance
 //! ```
 
 mod assembly;
 mod error;
 pub mod file;
+mod gloves;
 pub mod modes;
 pub mod paper;
+mod site;
 mod state_space;
 
 use std::collections::BTreeMap;
-use std::fmt;
-use std::str::FromStr;
 
 use nalgebra::{Complex, DMatrix, DVector};
 
 pub use assembly::{Coordinate, Element, Matrices};
 pub use error::ModelError;
-pub use file::{
-    BUILTIN_GLOVES, Glove, MAX_COORDINATES, MAX_FILE_BYTES, ModelFile, Parameter, Unit,
-    read_limited,
+pub use file::{Glove, MAX_COORDINATES, MAX_FILE_BYTES, ModelFile, Parameter, Unit, read_limited};
+pub use gloves::{
+    BARE, BUILTIN_GLOVES, BuiltinGlove, builtin_glove, builtin_glove_names, default_gloves,
 };
 pub use modes::Modes;
+pub use site::{MAX_SITE_NAME, MAX_SITE_NAMES, Site};
 pub use state_space::StateSpace;
-
-/// A place on the body (or glove) whose motion havsim reports.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Site {
-    /// Finger bones, z_f.
-    Fingers,
-    /// Palm bones, z_p (the paper's "wrist" plots).
-    Palm,
-    /// Forearm, z_fa.
-    Forearm,
-    /// Inner surface of the glove at the fingers (finger skin + glove mass m1), z_tf. Gloved only.
-    GloveFingers,
-    /// Inner surface of the glove at the palm (palm skin + glove mass m4), z_tp. Gloved only:
-    /// where the ISO 10819 palm adapter sits.
-    GlovePalm,
-}
-
-impl Site {
-    /// Every site, in report order.
-    pub const ALL: [Site; 5] = [
-        Site::Fingers,
-        Site::Palm,
-        Site::Forearm,
-        Site::GloveFingers,
-        Site::GlovePalm,
-    ];
-
-    /// The name users type and reports print.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Site::Fingers => "fingers",
-            Site::Palm => "palm",
-            Site::Forearm => "forearm",
-            Site::GloveFingers => "glove-fingers",
-            Site::GlovePalm => "glove-palm",
-        }
-    }
-}
-
-impl fmt::Display for Site {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.as_str())
-    }
-}
-
-impl FromStr for Site {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Site, String> {
-        Site::ALL
-            .into_iter()
-            .find(|site| site.as_str() == s)
-            .ok_or_else(|| {
-                let names: Vec<&str> = Site::ALL.iter().map(|s| s.as_str()).collect();
-                format!("unknown site '{s}'; sites are {}", names.join(", "))
-            })
-    }
-}
 
 /// An assembled hand-arm model, bare or with one glove.
 #[derive(Debug, Clone, PartialEq)]
@@ -110,6 +55,12 @@ pub struct Model {
     pub matrices: Matrices,
     /// Every parameter in effect (body and glove).
     pub parameters: BTreeMap<String, Parameter>,
+    /// The model file's report order of sites (this network's and the other's).
+    site_order: Vec<Site>,
+    /// The model file's default sites.
+    default_sites: Vec<Site>,
+    /// The handle inputs, in column order of k_in, c_in and B.
+    inputs: Vec<String>,
 }
 
 impl Model {
@@ -157,7 +108,7 @@ impl Model {
             model_file: &file.file,
             glove_file: glove.map(|g| g.file.as_str()),
         };
-        let assembled = assembly::assemble(network, &lookup)?;
+        let assembled = assembly::assemble(network, &file.inputs, &lookup)?;
         if assembled
             .matrices
             .k_in
@@ -169,7 +120,10 @@ impl Model {
             return Err(ModelError::new(
                 glove.map_or(file.file.as_str(), |g| g.file.as_str()),
                 None,
-                "no element with k or c > 0 connects the body to the handle (z_hh): nothing would reach the hand; check the handle-side stiffnesses and dampings",
+                format!(
+                    "no element with k or c > 0 connects the body to the handle ({}): nothing would reach the hand; check the handle-side stiffnesses and dampings",
+                    file.inputs.join(", ")
+                ),
             ));
         }
         let model = Model {
@@ -180,6 +134,9 @@ impl Model {
             elements: assembled.elements,
             matrices: assembled.matrices,
             parameters,
+            site_order: file.sites.clone(),
+            default_sites: file.default_sites.clone(),
+            inputs: file.inputs.clone(),
         };
         model.check_static_stability(&file.file)?;
         Ok(model)
@@ -209,12 +166,26 @@ impl Model {
         self.coordinates.len()
     }
 
-    /// The sites this model reports, in report order.
+    /// The sites this model reports, in the model file's report order.
     pub fn sites(&self) -> Vec<Site> {
-        Site::ALL
-            .into_iter()
+        self.site_order
+            .iter()
+            .copied()
             .filter(|s| self.coordinate_of(*s).is_some())
             .collect()
+    }
+
+    /// The sites a job evaluates when the user names none: the model file's `default_sites`
+    /// (for the built-in model fingers, palm and forearm). They may include sites this network
+    /// lacks (a glove surface on the bare hand); callers skip those as for any site.
+    pub fn default_sites(&self) -> &[Site] {
+        &self.default_sites
+    }
+
+    /// The handle inputs (prescribed displacements), in input order: `z_hh` alone unless the
+    /// model file names several.
+    pub fn inputs(&self) -> &[String] {
+        &self.inputs
     }
 
     /// Index of the coordinate that reports `site`.
@@ -222,8 +193,24 @@ impl Model {
         self.coordinates.iter().position(|c| c.site == Some(site))
     }
 
-    /// q(jω)/z_hh for every coordinate: `[K − ω²M + jωC]⁻¹ (k_in + jω c_in)` (paper eq. 3).
+    /// q(jω)/z_hh for every coordinate: `[K − ω²M + jωC]⁻¹ (k_in + jω c_in)` (paper eq. 3),
+    /// for the first handle input (the only one of a single-input model).
     pub fn frequency_response(&self, freq_hz: f64) -> Option<DVector<Complex<f64>>> {
+        self.solve_inputs(freq_hz, 0..1)?.pop()
+    }
+
+    /// q(jω)/u_j(jω) for every coordinate (rows) and handle input j (columns).
+    pub fn input_responses(&self, freq_hz: f64) -> Option<DMatrix<Complex<f64>>> {
+        let cols = self.solve_inputs(freq_hz, 0..self.inputs.len())?;
+        Some(DMatrix::from_columns(&cols))
+    }
+
+    /// The second-order solve for the inputs `inputs`, one column each, with one factorisation.
+    fn solve_inputs(
+        &self,
+        freq_hz: f64,
+        inputs: std::ops::Range<usize>,
+    ) -> Option<Vec<DVector<Complex<f64>>>> {
         let w = 2.0 * std::f64::consts::PI * freq_hz;
         let Matrices {
             m,
@@ -237,25 +224,36 @@ impl Model {
         let a = DMatrix::from_fn(n, n, |i, j| {
             Complex::new(k[(i, j)] - w * w * m[(i, j)], w * c[(i, j)])
         });
-        let rhs = DVector::from_fn(n, |i, _| Complex::new(k_in[i], w * c_in[i]));
-        a.lu().solve(&rhs)
+        let lu = a.lu();
+        inputs
+            .map(|j| {
+                let rhs = DVector::from_fn(n, |i, _| Complex::new(k_in[(i, j)], w * c_in[(i, j)]));
+                lu.solve(&rhs)
+            })
+            .collect()
     }
 
-    /// Transmissibility T_site(jω) = z_site/z_hh (equal to a_site/a_hh), paper eq. 4.
-    /// `None` if the model has no such site.
+    /// Transmissibility T_site(jω) = z_site/z_hh (equal to a_site/a_hh), paper eq. 4, from the
+    /// first handle input. `None` if the model has no such site.
     pub fn transmissibility(&self, site: Site, freq_hz: f64) -> Option<Complex<f64>> {
         let i = self.coordinate_of(site)?;
         self.frequency_response(freq_hz).map(|q| q[i])
     }
 
-    /// State space with the handle acceleration as input and the accelerations at `sites` as
-    /// outputs (`model.md`, "Transmissibility and the time-domain input").
+    /// State space with the handle accelerations as inputs (one column of B per handle input)
+    /// and the accelerations at `sites` as outputs (`model.md`, "Transmissibility and the
+    /// time-domain input").
     pub fn state_space(&self, sites: &[Site]) -> Result<StateSpace, String> {
         let rows = sites
             .iter()
             .map(|&s| {
-                self.coordinate_of(s)
-                    .ok_or_else(|| format!("the {} model has no site '{s}'", self.name))
+                self.coordinate_of(s).ok_or_else(|| {
+                    format!(
+                        "the {} model has no site '{s}'; its sites are {}",
+                        self.name,
+                        site::list(&self.sites())
+                    )
+                })
             })
             .collect::<Result<Vec<_>, _>>()?;
         Ok(StateSpace::from_second_order(

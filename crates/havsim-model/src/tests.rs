@@ -221,12 +221,12 @@ fn independent_bare_response(m: &Model, f: f64) -> DVector<Complex<f64>> {
 fn transmissibility_equals_independent_and_state_space_computations() {
     let m = bare();
     let ss = m
-        .state_space(&[Site::Fingers, Site::Palm, Site::Forearm])
+        .state_space(&[Site::FINGERS, Site::PALM, Site::FOREARM])
         .unwrap();
     for f in [2.0, 12.0, 57.0, 145.0, 400.0, 1250.0, 2000.0] {
         let q = independent_bare_response(&m, f);
         let y = ss.freqresp(f).unwrap();
-        for (r, (site, i)) in [(Site::Fingers, 0), (Site::Palm, 1), (Site::Forearm, 2)]
+        for (r, (site, i)) in [(Site::FINGERS, 0), (Site::PALM, 1), (Site::FOREARM, 2)]
             .into_iter()
             .enumerate()
         {
@@ -325,7 +325,7 @@ k7 = { value = 0, unit = "N/m" }
     let rigid = Model::build(&file, Some(&glove)).unwrap();
     let b = bare();
     for f in [3.0, 12.0, 57.0, 145.0, 500.0, 1250.0] {
-        for s in [Site::Fingers, Site::Palm, Site::Forearm] {
+        for s in [Site::FINGERS, Site::PALM, Site::FOREARM] {
             let tb = b.transmissibility(s, f).unwrap();
             let tr = rigid.transmissibility(s, f).unwrap();
             assert!((tb - tr).norm() < 1e-5 * tb.norm(), "{s} {f}: {tb} vs {tr}");
@@ -352,7 +352,7 @@ fn peaks(m: &Model, s: Site) -> Vec<f64> {
 
 #[test]
 fn paper_finding_bare_fingers_peak_near_12_and_145_hz() {
-    let pk = peaks(&bare(), Site::Fingers);
+    let pk = peaks(&bare(), Site::FINGERS);
     assert!(pk.iter().any(|&f| (f - 12.0).abs() < 3.0), "{pk:?}");
     assert!(pk.iter().any(|&f| (f - 145.0).abs() < 10.0), "{pk:?}");
 }
@@ -366,7 +366,7 @@ fn paper_finding_gloves_change_little_below_100_hz() {
         let m = gloved(g);
         for i in 0..200 {
             let f = 2.0 * 50f64.powf(i as f64 / 199.0);
-            let d = (mag(&m, Site::Fingers, f) - mag(&b, Site::Fingers, f)).abs();
+            let d = (mag(&m, Site::FINGERS, f) - mag(&b, Site::FINGERS, f)).abs();
             assert!(d < 0.2, "{g} fingers {f} Hz differs by {d}");
         }
     }
@@ -377,7 +377,7 @@ fn paper_finding_gloves_slightly_raise_palm_and_forearm_at_low_frequency() {
     let b = bare();
     for g in ["air-bladder", "gel-filled"] {
         let m = gloved(g);
-        for s in [Site::Palm, Site::Forearm] {
+        for s in [Site::PALM, Site::FOREARM] {
             for f in [8.0, 12.0, 16.0, 20.0] {
                 let r = mag(&m, s, f) / mag(&b, s, f);
                 assert!(r > 1.0 && r < 1.1, "{g} {s} {f} Hz ratio {r}");
@@ -393,7 +393,7 @@ fn finger_crossover_hz(glove: &Model, b: &Model) -> f64 {
         .collect();
     let mut cross = f64::NAN;
     for &x in f.iter().rev() {
-        if mag(glove, Site::Fingers, x) < mag(b, Site::Fingers, x) {
+        if mag(glove, Site::FINGERS, x) < mag(b, Site::FINGERS, x) {
             cross = x;
         } else {
             break;
@@ -414,14 +414,14 @@ fn paper_finding_gloves_cut_finger_vibration_at_high_frequency_air_bladder_most(
     assert!(ca > 450.0 && ca < 560.0, "air crossover {ca}");
     assert!(cg > 580.0 && cg < 700.0, "gel crossover {cg}");
     for f in [700.0, 800.0, 1000.0, 1250.0, 1600.0, 2000.0] {
-        let tb = mag(&b, Site::Fingers, f);
-        let ta = mag(&air, Site::Fingers, f);
-        let tg = mag(&gel, Site::Fingers, f);
+        let tb = mag(&b, Site::FINGERS, f);
+        let ta = mag(&air, Site::FINGERS, f);
+        let tg = mag(&gel, Site::FINGERS, f);
         assert!(ta < tb && tg < tb, "{f} Hz: bare {tb} air {ta} gel {tg}");
         assert!(ta < tg, "{f} Hz: air {ta} should be below gel {tg}");
     }
     // by 1250 Hz the air-bladder glove removes about 14 % at the finger bones
-    let cut = 1.0 - mag(&air, Site::Fingers, 1250.0) / mag(&b, Site::Fingers, 1250.0);
+    let cut = 1.0 - mag(&air, Site::FINGERS, 1250.0) / mag(&b, Site::FINGERS, 1250.0);
     assert!(cut > 0.1 && cut < 0.2, "{cut}");
 }
 
@@ -435,18 +435,18 @@ fn paper_finding_gloves_cut_forearm_high_frequency_gel_best_below_400_hz() {
     // from about 450 Hz, and above about 450 Hz the air glove is lowest (docs/model.md).
     for f in [150.0, 200.0, 250.0, 300.0] {
         assert!(
-            mag(&gel, Site::Forearm, f) < mag(&air, Site::Forearm, f),
+            mag(&gel, Site::FOREARM, f) < mag(&air, Site::FOREARM, f),
             "{f} Hz"
         );
     }
     for f in [500.0, 630.0, 800.0, 1000.0, 1250.0] {
-        let tb = mag(&b, Site::Forearm, f);
+        let tb = mag(&b, Site::FOREARM, f);
         assert!(
-            mag(&gel, Site::Forearm, f) < tb && mag(&air, Site::Forearm, f) < tb,
+            mag(&gel, Site::FOREARM, f) < tb && mag(&air, Site::FOREARM, f) < tb,
             "{f} Hz"
         );
         assert!(
-            mag(&air, Site::Forearm, f) < mag(&gel, Site::Forearm, f),
+            mag(&air, Site::FOREARM, f) < mag(&gel, Site::FOREARM, f),
             "{f} Hz"
         );
     }

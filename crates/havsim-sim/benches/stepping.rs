@@ -43,8 +43,8 @@ fn multi(c: &mut Criterion) {
         .map(|g| Model::for_glove(g).unwrap())
         .collect();
     // Four sites per model, as the replay job weights them (bare: its three).
-    let four = [Site::Fingers, Site::Palm, Site::Forearm, Site::GlovePalm];
-    let three = [Site::Fingers, Site::Palm, Site::Forearm];
+    let four = [Site::FINGERS, Site::PALM, Site::FOREARM, Site::GLOVE_PALM];
+    let three = [Site::FINGERS, Site::PALM, Site::FOREARM];
     let spec: Vec<(&Model, &[Site])> = vec![
         (&models[0], &three[..]),
         (&models[1], &four[..]),

@@ -14,9 +14,9 @@ fn main() {
         .iter()
         .map(|g| Model::for_glove(g).unwrap())
         .collect();
-    let four = [Site::Fingers, Site::Palm, Site::Forearm, Site::GlovePalm];
-    let three = [Site::Fingers, Site::Palm, Site::Forearm];
-    let one = [Site::Palm];
+    let four = [Site::FINGERS, Site::PALM, Site::FOREARM, Site::GLOVE_PALM];
+    let three = [Site::FINGERS, Site::PALM, Site::FOREARM];
+    let one = [Site::PALM];
     let few = std::env::args().nth(2).is_some_and(|a| a == "one");
     let spec: Vec<(&Model, &[Site])> = if few {
         vec![

@@ -18,7 +18,7 @@
 //! use havsim_model::{Model, Site};
 //! use havsim_sim::{Integrator, Simulator};
 //! let model = Model::for_glove("bare").unwrap();
-//! let sites = [Site::Fingers, Site::Palm];
+//! let sites = [Site::FINGERS, Site::PALM];
 //! let mut sim = Simulator::new(&model, &sites, 10_000.0, Integrator::Exact).unwrap();
 //! let input = vec![1.0; 256]; // handle acceleration, m/s²
 //! let mut out = vec![0.0; sites.len() * input.len()]; // planar: fingers[..256], palm[..256]
@@ -30,20 +30,25 @@
 #![warn(missing_docs)]
 
 mod expm;
+mod isa;
 mod kernels;
 mod modal;
 mod plan;
+mod planner;
 
 use std::fmt;
 use std::str::FromStr;
+use std::sync::Arc;
 
 use havsim_model::{Model, Site, StateSpace};
 
 pub use expm::expm;
+pub use isa::Isa;
 pub use plan::{Accuracy, THIRD_OCTAVE_CENTRES_HZ};
+pub use planner::Planner;
 
-use kernels::{DenseKernel, DopriKernel};
-use modal::{ModalBank, ModalForm};
+use kernels::{DenseKernel, DenseState, DopriKernel, DopriState};
+use modal::{ModalBank, ModalForm, ModalState};
 use plan::Plan;
 
 pub use havsim_iso::bands::MIN_SAMPLE_RATE_HZ;
@@ -211,6 +216,18 @@ pub enum SimError {
         "the {0} model's state matrix is defective (no modal form); simulate it with Simulator and Integrator::ExactDense"
     )]
     NoModalForm(String),
+    /// Models simulated together must take the same inputs.
+    #[error(
+        "the {model} model takes {inputs} handle inputs and the first model {first}: models simulated together take the same inputs; simulate them separately"
+    )]
+    InputsDiffer {
+        /// The model that differs.
+        model: String,
+        /// Its number of inputs.
+        inputs: usize,
+        /// The first model's.
+        first: usize,
+    },
 }
 
 /// Planning options.
@@ -240,6 +257,23 @@ enum Kernel {
     Modal(ModalBank),
     Dense(DenseKernel),
     Dopri(Box<DopriKernel>),
+}
+
+#[derive(Debug, Clone)]
+enum KernelState {
+    Modal(ModalState),
+    Dense(DenseState),
+    Dopri(Box<DopriState>),
+}
+
+impl Kernel {
+    fn state(&self) -> KernelState {
+        match self {
+            Kernel::Modal(k) => KernelState::Modal(k.state()),
+            Kernel::Dense(k) => KernelState::Dense(k.state()),
+            Kernel::Dopri(k) => KernelState::Dopri(Box::new(k.state())),
+        }
+    }
 }
 
 fn check_rate(fs: f64) -> Result<(), SimError> {
@@ -275,8 +309,8 @@ fn plan_checked(
         .collect::<Option<_>>()
         .ok_or_else(|| numerical("an output site has no coordinate".into()))?;
     let truth = |f: f64| {
-        let q = model.frequency_response(f)?;
-        Some(rows.iter().map(|&i| q[i]).collect())
+        let q = model.input_responses(f)?;
+        Some(q.select_rows(&rows))
     };
     let plan = Plan::new(ss, fs, options.band_correction, &truth).map_err(numerical)?;
     let acc = plan.accuracy;
@@ -349,15 +383,105 @@ fn state_space(model: &Model, sites: &[Site]) -> Result<StateSpace, SimError> {
     model.state_space(sites).map_err(SimError::Site)
 }
 
-/// Simulates one model: handle acceleration in, site accelerations out.
-#[derive(Debug, Clone)]
-pub struct Simulator {
+/// The immutable plan of one model's simulation: discretised matrices, modal or dense form,
+/// band correction, accuracy, warnings and the instruction set, chosen once. Share it behind an
+/// `Arc` ([`Simulator::from_plan`]) to run many streams without copying matrices.
+#[derive(Debug)]
+pub struct SimulatorPlan {
     kernel: Kernel,
     integrator: Integrator,
     sites: Vec<Site>,
+    n_inputs: usize,
     sample_rate_hz: f64,
     accuracy: Accuracy,
     warnings: Vec<String>,
+}
+
+impl SimulatorPlan {
+    /// Plans the simulation of `model` at `sites` for input at `sample_rate_hz` with the kernel
+    /// built for `isa`. Errors below [`MIN_SAMPLE_RATE_HZ`], for an empty or unknown site.
+    pub fn new(
+        model: &Model,
+        sites: &[Site],
+        sample_rate_hz: f64,
+        integrator: Integrator,
+        options: Options,
+        isa: Isa,
+    ) -> Result<SimulatorPlan, SimError> {
+        check_rate(sample_rate_hz)?;
+        let ss = state_space(model, sites)?;
+        let fs = sample_rate_hz;
+        let name = &model.name;
+        if integrator == Integrator::Dopri5 {
+            check_dopri5(model, &ss, fs)?;
+        }
+        let plan = plan_checked(model, &ss, fs, options)?;
+        let kernel = match integrator {
+            Integrator::Exact => match ModalForm::new(&plan) {
+                Some(m) => Kernel::Modal(ModalBank::new(&[m], isa)),
+                None => Kernel::Dense(DenseKernel::new(&plan)),
+            },
+            Integrator::ExactDense => Kernel::Dense(DenseKernel::new(&plan)),
+            Integrator::Dopri5 => Kernel::Dopri(Box::new(DopriKernel::new(&plan, name))),
+        };
+        Ok(SimulatorPlan {
+            kernel,
+            integrator,
+            sites: ss.outputs.clone(),
+            n_inputs: ss.n_inputs(),
+            sample_rate_hz: fs,
+            accuracy: plan.accuracy,
+            warnings: warnings_for(name, fs, &plan.accuracy),
+        })
+    }
+
+    /// The output sites, in output order.
+    pub fn sites(&self) -> &[Site] {
+        &self.sites
+    }
+
+    /// Number of input channels (the model's handle inputs; 1 for today's models).
+    pub fn n_inputs(&self) -> usize {
+        self.n_inputs
+    }
+
+    /// Input sample rate, Hz.
+    pub fn sample_rate_hz(&self) -> f64 {
+        self.sample_rate_hz
+    }
+
+    /// The integrator in use.
+    pub fn integrator(&self) -> Integrator {
+        self.integrator
+    }
+
+    /// The instruction set of the modal kernel (`None` for the dense and Dopri5 kernels, which
+    /// are plain Rust).
+    pub fn isa(&self) -> Option<Isa> {
+        match &self.kernel {
+            Kernel::Modal(k) => Some(k.isa()),
+            _ => None,
+        }
+    }
+
+    /// Measured accuracy of this discretisation against the model's frequency response.
+    pub fn accuracy(&self) -> Accuracy {
+        self.accuracy
+    }
+
+    /// Human-readable warnings (empty at 10 kHz and above for the built-in models). Below
+    /// 10 kHz: the measured accuracy the user gets.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+}
+
+/// Simulates one model: handle acceleration in, site accelerations out. A shared
+/// [`SimulatorPlan`] and this stream's state; cloning copies only the state.
+#[derive(Debug, Clone)]
+pub struct Simulator {
+    plan: Arc<SimulatorPlan>,
+    state: KernelState,
 }
 
 impl Simulator {
@@ -380,56 +504,52 @@ impl Simulator {
         integrator: Integrator,
         options: Options,
     ) -> Result<Simulator, SimError> {
-        check_rate(sample_rate_hz)?;
-        let ss = state_space(model, sites)?;
-        let fs = sample_rate_hz;
-        let name = &model.name;
-        if integrator == Integrator::Dopri5 {
-            check_dopri5(model, &ss, fs)?;
-        }
-        let plan = plan_checked(model, &ss, fs, options)?;
-        let kernel = match integrator {
-            Integrator::Exact => match ModalForm::new(&plan) {
-                Some(m) => Kernel::Modal(ModalBank::new(&[m])),
-                None => Kernel::Dense(DenseKernel::new(&plan)),
-            },
-            Integrator::ExactDense => Kernel::Dense(DenseKernel::new(&plan)),
-            Integrator::Dopri5 => Kernel::Dopri(Box::new(DopriKernel::new(&plan, name))),
-        };
-        Ok(Simulator {
-            kernel,
+        let plan = SimulatorPlan::new(
+            model,
+            sites,
+            sample_rate_hz,
             integrator,
-            sites: ss.outputs.clone(),
-            sample_rate_hz: fs,
-            accuracy: plan.accuracy,
-            warnings: warnings_for(name, fs, &plan.accuracy),
-        })
+            options,
+            Isa::detect(),
+        )?;
+        Ok(Simulator::from_plan(Arc::new(plan)))
+    }
+
+    /// A new stream, at rest, of a shared plan.
+    pub fn from_plan(plan: Arc<SimulatorPlan>) -> Simulator {
+        let state = plan.kernel.state();
+        Simulator { plan, state }
+    }
+
+    /// The shared plan.
+    pub fn plan(&self) -> &Arc<SimulatorPlan> {
+        &self.plan
     }
 
     /// The output sites, in output order.
     pub fn sites(&self) -> &[Site] {
-        &self.sites
+        self.plan.sites()
     }
 
     /// Input sample rate, Hz.
     pub fn sample_rate_hz(&self) -> f64 {
-        self.sample_rate_hz
+        self.plan.sample_rate_hz()
     }
 
     /// The integrator in use.
     pub fn integrator(&self) -> Integrator {
-        self.integrator
+        self.plan.integrator()
     }
 
     /// Measured accuracy of this discretisation against the model's frequency response.
     pub fn accuracy(&self) -> Accuracy {
-        self.accuracy
+        self.plan.accuracy()
     }
 
     /// Human-readable warnings (empty at 10 kHz and above for the built-in models). Below
     /// 10 kHz: the measured accuracy the user gets.
     pub fn warnings(&self) -> &[String] {
-        &self.warnings
+        self.plan.warnings()
     }
 
     /// Consumes `input` (handle acceleration, m/s², the next samples of the stream) and writes
@@ -441,37 +561,56 @@ impl Simulator {
     /// rest with zero input before its first sample.
     ///
     /// # Panics
-    /// If `output.len() != sites().len() * input.len()`.
+    /// If `output.len() != sites().len() * input.len()`, or the model has several inputs (use
+    /// [`Simulator::process_inputs`]).
     pub fn process(&mut self, input: &[f64], output: &mut [f64]) {
+        self.process_inputs(&[input], output)
+    }
+
+    /// [`Simulator::process`] for a model with several handle inputs: one slice per input
+    /// (in [`Model::inputs`] order), all of one length; output planar as there.
+    ///
+    /// # Panics
+    /// If the number of slices is not [`SimulatorPlan::n_inputs`], their lengths differ, or
+    /// `output.len() != sites().len() * length`.
+    pub fn process_inputs(&mut self, inputs: &[&[f64]], output: &mut [f64]) {
+        let len = inputs.first().map_or(0, |u| u.len());
+        assert!(
+            inputs.len() == self.plan.n_inputs && inputs.iter().all(|u| u.len() == len),
+            "give {} input slices of one length",
+            self.plan.n_inputs
+        );
         assert_eq!(
             output.len(),
-            self.sites.len() * input.len(),
+            self.plan.sites.len() * len,
             "output must hold {} sites × {} samples (planar)",
-            self.sites.len(),
-            input.len()
+            self.plan.sites.len(),
+            len
         );
-        match &mut self.kernel {
-            Kernel::Modal(k) => k.process(input, output),
-            Kernel::Dense(k) => k.process(input, output),
-            Kernel::Dopri(k) => k.process(input, output),
+        match (&self.plan.kernel, &mut self.state) {
+            (Kernel::Modal(k), KernelState::Modal(s)) => k.process(s, inputs, output),
+            (Kernel::Dense(k), KernelState::Dense(s)) => k.process(s, inputs, output),
+            (Kernel::Dopri(k), KernelState::Dopri(s)) => k.process(s, inputs, output),
+            // the state is made by the plan's own kernel (from_plan), so the kinds always match
+            _ => unreachable!("a simulator's state belongs to its plan's kernel"),
         }
     }
 
     /// Whether every sample so far was computed: `Err` once Dopri5 failed on an interval (its
     /// outputs are NaN from there on). The exact kernels cannot fail after planning.
     pub fn status(&self) -> Result<(), SimError> {
-        match &self.kernel {
-            Kernel::Dopri(k) => k.status(),
+        match (&self.plan.kernel, &self.state) {
+            (Kernel::Dopri(k), KernelState::Dopri(s)) => k.status(s),
             _ => Ok(()),
         }
     }
 
     /// Back to rest (zero state, zero input history), as if newly planned.
     pub fn reset(&mut self) {
-        match &mut self.kernel {
-            Kernel::Modal(k) => k.reset(),
-            Kernel::Dense(k) => k.reset(),
-            Kernel::Dopri(k) => k.reset(),
+        match &mut self.state {
+            KernelState::Modal(s) => s.reset(),
+            KernelState::Dense(s) => s.reset(),
+            KernelState::Dopri(s) => s.reset(),
         }
     }
 }
@@ -485,15 +624,98 @@ pub struct Output {
     pub site: Site,
 }
 
-/// Several models (e.g. bare and two gloves) driven by the same input in one pass, with the
-/// exact modal kernel; all models' 2×2 blocks are stepped together in SIMD lanes.
-#[derive(Debug, Clone)]
-pub struct MultiSimulator {
+/// The immutable plan of a [`MultiSimulator`]: every model's modal form in one SIMD bank, the
+/// output rows, accuracies, warnings and the instruction set.
+#[derive(Debug)]
+pub struct MultiPlan {
     bank: ModalBank,
     outputs: Vec<Output>,
     sample_rate_hz: f64,
     accuracy: Vec<Accuracy>,
     warnings: Vec<String>,
+}
+
+impl MultiPlan {
+    /// Plans `models`, each with its sites, for input at `sample_rate_hz`, with the kernel built
+    /// for `isa`. The models must take the same number of inputs.
+    pub fn new(
+        models: &[(&Model, &[Site])],
+        sample_rate_hz: f64,
+        options: Options,
+        isa: Isa,
+    ) -> Result<MultiPlan, SimError> {
+        check_rate(sample_rate_hz)?;
+        if models.is_empty() {
+            return Err(SimError::NoSites);
+        }
+        let mut forms = Vec::new();
+        let mut outputs = Vec::new();
+        let mut accuracy = Vec::new();
+        let mut warnings = Vec::new();
+        for (i, (model, sites)) in models.iter().enumerate() {
+            let ss = state_space(model, sites)?;
+            if ss.n_inputs() != models[0].0.inputs().len() {
+                return Err(SimError::InputsDiffer {
+                    model: model.name.clone(),
+                    inputs: ss.n_inputs(),
+                    first: models[0].0.inputs().len(),
+                });
+            }
+            let plan = plan_checked(model, &ss, sample_rate_hz, options)?;
+            let form =
+                ModalForm::new(&plan).ok_or_else(|| SimError::NoModalForm(model.name.clone()))?;
+            forms.push(form);
+            outputs.extend(sites.iter().map(|&site| Output { model: i, site }));
+            accuracy.push(plan.accuracy);
+            warnings.extend(warnings_for(&model.name, sample_rate_hz, &plan.accuracy));
+        }
+        Ok(MultiPlan {
+            bank: ModalBank::new(&forms, isa),
+            outputs,
+            sample_rate_hz,
+            accuracy,
+            warnings,
+        })
+    }
+
+    /// The output rows in order: model 0's sites, then model 1's, …
+    pub fn outputs(&self) -> &[Output] {
+        &self.outputs
+    }
+
+    /// Number of input channels every model takes.
+    pub fn n_inputs(&self) -> usize {
+        self.bank.n_inputs()
+    }
+
+    /// Input sample rate, Hz.
+    pub fn sample_rate_hz(&self) -> f64 {
+        self.sample_rate_hz
+    }
+
+    /// The instruction set of the kernel.
+    pub fn isa(&self) -> Isa {
+        self.bank.isa()
+    }
+
+    /// Measured accuracy per model (see [`Simulator::accuracy`]).
+    pub fn accuracy(&self) -> &[Accuracy] {
+        &self.accuracy
+    }
+
+    /// Warnings of all models (see [`Simulator::warnings`]).
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+}
+
+/// Several models (e.g. bare and two gloves) driven by the same input in one pass, with the
+/// exact modal kernel; all models' 2×2 blocks are stepped together in SIMD lanes. A shared
+/// [`MultiPlan`] and this stream's state; cloning copies only the state.
+#[derive(Debug, Clone)]
+pub struct MultiSimulator {
+    plan: Arc<MultiPlan>,
+    state: ModalState,
 }
 
 impl MultiSimulator {
@@ -508,76 +730,72 @@ impl MultiSimulator {
         sample_rate_hz: f64,
         options: Options,
     ) -> Result<Self, SimError> {
-        check_rate(sample_rate_hz)?;
-        if models.is_empty() {
-            return Err(SimError::NoSites);
-        }
-        let mut forms = Vec::new();
-        let mut outputs = Vec::new();
-        let mut accuracy = Vec::new();
-        let mut warnings = Vec::new();
-        for (i, (model, sites)) in models.iter().enumerate() {
-            let ss = state_space(model, sites)?;
-            let plan = plan_checked(model, &ss, sample_rate_hz, options)?;
-            let form =
-                ModalForm::new(&plan).ok_or_else(|| SimError::NoModalForm(model.name.clone()))?;
-            forms.push(form);
-            outputs.extend(sites.iter().map(|&site| Output { model: i, site }));
-            accuracy.push(plan.accuracy);
-            warnings.extend(warnings_for(&model.name, sample_rate_hz, &plan.accuracy));
-        }
-        Ok(MultiSimulator {
-            bank: ModalBank::new(&forms),
-            outputs,
-            sample_rate_hz,
-            accuracy,
-            warnings,
-        })
+        let plan = MultiPlan::new(models, sample_rate_hz, options, Isa::detect())?;
+        Ok(MultiSimulator::from_plan(Arc::new(plan)))
+    }
+
+    /// A new stream, at rest, of a shared plan.
+    pub fn from_plan(plan: Arc<MultiPlan>) -> MultiSimulator {
+        let state = plan.bank.state();
+        MultiSimulator { plan, state }
+    }
+
+    /// The shared plan.
+    pub fn plan(&self) -> &Arc<MultiPlan> {
+        &self.plan
     }
 
     /// The output rows in order: model 0's sites, then model 1's, …
     pub fn outputs(&self) -> &[Output] {
-        &self.outputs
+        self.plan.outputs()
     }
 
     /// Row index of (`model`, `site`) in the output, if simulated.
     pub fn row(&self, model: usize, site: Site) -> Option<usize> {
-        self.outputs
+        self.plan
+            .outputs
             .iter()
             .position(|o| o.model == model && o.site == site)
     }
 
     /// Input sample rate, Hz.
     pub fn sample_rate_hz(&self) -> f64 {
-        self.sample_rate_hz
+        self.plan.sample_rate_hz()
     }
 
     /// Measured accuracy per model (see [`Simulator::accuracy`]).
     pub fn accuracy(&self) -> &[Accuracy] {
-        &self.accuracy
+        self.plan.accuracy()
     }
 
     /// Warnings of all models (see [`Simulator::warnings`]).
     pub fn warnings(&self) -> &[String] {
-        &self.warnings
+        self.plan.warnings()
     }
 
     /// Like [`Simulator::process`]: row `r` (see [`MultiSimulator::outputs`]) of this block at
     /// `output[r·input.len() .. (r+1)·input.len()]`. No allocation.
     ///
     /// # Panics
-    /// If `output.len() != outputs().len() * input.len()`.
+    /// If `output.len() != outputs().len() * input.len()`, or the models take several inputs.
     pub fn process(&mut self, input: &[f64], output: &mut [f64]) {
-        debug_assert_eq!(self.bank.n_rows(), self.outputs.len());
-        self.bank.process(input, output);
+        self.process_inputs(&[input], output)
+    }
+
+    /// [`MultiSimulator::process`] with one slice per input (see [`Simulator::process_inputs`]).
+    ///
+    /// # Panics
+    /// As [`Simulator::process_inputs`].
+    pub fn process_inputs(&mut self, inputs: &[&[f64]], output: &mut [f64]) {
+        debug_assert_eq!(self.plan.bank.n_rows(), self.plan.outputs.len());
+        self.plan.bank.process(&mut self.state, inputs, output);
     }
 
     /// Back to rest.
     pub fn reset(&mut self) {
-        self.bank.reset();
+        self.state.reset();
     }
 }
-
 #[cfg(test)]
 mod robustness_tests;
 #[cfg(test)]

@@ -6,9 +6,15 @@
 //! diagonal block. In z = W⁻¹·x a step costs O(n) instead of O(n²), the output matrix is folded
 //! in (C·W), and all blocks of several models can be stepped together in SIMD lanes
 //! (`LANES` blocks per group, structure of arrays).
+//!
+//! Plan apart from state: a [`ModalBank`] is immutable (shared behind an `Arc` by every stream
+//! of a plan); a [`ModalState`] is one stream's z′ and input history. Single-input banks step
+//! with the original fused kernel; a bank with more inputs adds each further input's term with
+//! the same fused multiply-adds, so input 0 alone is bit for bit the single-input result.
 
 use nalgebra::{Complex, DMatrix, DVector};
 
+use crate::isa::{Isa, Kind};
 use crate::plan::{FEEDTHROUGH_TAPS, Plan};
 
 /// Blocks per group: one 512-bit vector of f64 per coefficient.
@@ -19,13 +25,13 @@ pub(crate) const LANES: usize = 8;
 pub(crate) struct ModalForm {
     /// (a11, a12, a21, a22) per block.
     pub blocks: Vec<[f64; 4]>,
-    /// (hr, hi) per block: input u[k−1] of the folded state z′[k] = z[k] − g1·u[k], which
-    /// obeys z′[k] = Λ·z′[k−1] + (g0 + Λ·g1)·u[k−1]; the C·g1·u[k] term moves into `e[0]`.
-    pub inputs: Vec<[f64; 2]>,
+    /// Per input, (hr, hi) per block: input u[k−1] of the folded state z′[k] = z[k] − g1·u[k],
+    /// which obeys z′[k] = Λ·z′[k−1] + (g0 + Λ·g1)·u[k−1]; the C·g1·u[k] term moves into `e[0]`.
+    pub inputs: Vec<Vec<[f64; 2]>>,
     /// Per output row: (cr, ci) per block.
     pub rows: Vec<Vec<[f64; 2]>>,
-    /// Per output row: feed-through taps.
-    pub e: Vec<[f64; FEEDTHROUGH_TAPS]>,
+    /// Per input, per output row: feed-through taps.
+    pub e: Vec<Vec<[f64; FEEDTHROUGH_TAPS]>>,
 }
 
 fn null_vector(a: &DMatrix<f64>, lam: Complex<f64>) -> Option<DVector<Complex<f64>>> {
@@ -142,21 +148,8 @@ impl ModalForm {
         if miss.is_nan() || miss > 1e-9 * plan.phi.norm() {
             return None;
         }
-        let g0 = &wi * &plan.gamma0;
-        let g1 = &wi * &plan.gamma1;
         let cw = &plan.c * &w;
         let get = |v: &DVector<f64>, i: usize| if i < used { v[i] } else { 0.0 };
-        let g1v = |i: usize| get(&g1, i);
-        let inputs: Vec<[f64; 2]> = (0..blocks.len())
-            .map(|b| {
-                let [a11, a12, a21, a22] = blocks[b];
-                let (g1r, g1i) = (g1v(2 * b), g1v(2 * b + 1));
-                [
-                    get(&g0, 2 * b) + a11 * g1r + a12 * g1i,
-                    get(&g0, 2 * b + 1) + a21 * g1r + a22 * g1i,
-                ]
-            })
-            .collect();
         let rows: Vec<Vec<[f64; 2]>> = (0..cw.nrows())
             .map(|r| {
                 (0..blocks.len())
@@ -171,21 +164,47 @@ impl ModalForm {
                     .collect()
             })
             .collect();
-        let e: Vec<[f64; FEEDTHROUGH_TAPS]> = (0..plan.e.nrows())
-            .map(|r| {
-                let mut e: [f64; FEEDTHROUGH_TAPS] = std::array::from_fn(|m| plan.e[(r, m)]);
-                e[0] += rows[r]
-                    .iter()
-                    .enumerate()
-                    .map(|(b, c)| c[0] * g1v(2 * b) + c[1] * g1v(2 * b + 1))
-                    .sum::<f64>();
-                e
-            })
-            .collect();
+        let mut inputs = Vec::with_capacity(plan.gamma0.len());
+        let mut e = Vec::with_capacity(plan.gamma0.len());
+        for ((gamma0, gamma1), plan_e) in plan.gamma0.iter().zip(&plan.gamma1).zip(&plan.e) {
+            let g0 = &wi * gamma0;
+            let g1 = &wi * gamma1;
+            let g1v = |i: usize| get(&g1, i);
+            inputs.push(
+                (0..blocks.len())
+                    .map(|b| {
+                        let [a11, a12, a21, a22] = blocks[b];
+                        let (g1r, g1i) = (g1v(2 * b), g1v(2 * b + 1));
+                        [
+                            get(&g0, 2 * b) + a11 * g1r + a12 * g1i,
+                            get(&g0, 2 * b + 1) + a21 * g1r + a22 * g1i,
+                        ]
+                    })
+                    .collect::<Vec<[f64; 2]>>(),
+            );
+            e.push(
+                (0..plan_e.nrows())
+                    .map(|r| {
+                        let mut e: [f64; FEEDTHROUGH_TAPS] =
+                            std::array::from_fn(|m| plan_e[(r, m)]);
+                        e[0] += rows[r]
+                            .iter()
+                            .enumerate()
+                            .map(|(b, c)| c[0] * g1v(2 * b) + c[1] * g1v(2 * b + 1))
+                            .sum::<f64>();
+                        e
+                    })
+                    .collect::<Vec<_>>(),
+            );
+        }
         let all_finite = blocks.iter().flatten().all(|v| v.is_finite())
-            && inputs.iter().flatten().all(|v: &f64| v.is_finite())
+            && inputs
+                .iter()
+                .flatten()
+                .flatten()
+                .all(|v: &f64| v.is_finite())
             && rows.iter().flatten().flatten().all(|v| v.is_finite())
-            && e.iter().flatten().all(|v: &f64| v.is_finite());
+            && e.iter().flatten().flatten().all(|v: &f64| v.is_finite());
         if !all_finite {
             return None;
         }
@@ -198,7 +217,7 @@ impl ModalForm {
     }
 }
 
-/// `LANES` 2×2 blocks, structure of arrays.
+/// `LANES` 2×2 blocks, structure of arrays, with input 0's coefficients.
 #[derive(Debug, Clone, Copy, Default)]
 struct Group {
     a11: [f64; LANES],
@@ -209,48 +228,84 @@ struct Group {
     hi: [f64; LANES],
 }
 
+/// One further input's coefficients for the `LANES` blocks of a group.
+#[derive(Debug, Clone, Copy, Default)]
+struct InputLanes {
+    hr: [f64; LANES],
+    hi: [f64; LANES],
+}
+
 /// One output row: its model's groups and the folded output coefficients.
 #[derive(Debug, Clone)]
 struct Row {
     first_group: usize,
     cr: Vec<[f64; LANES]>,
     ci: Vec<[f64; LANES]>,
+    /// Feed-through taps of input 0.
     e: [f64; FEEDTHROUGH_TAPS],
+    /// Feed-through taps of inputs 1, 2, …
+    e_more: Vec<[f64; FEEDTHROUGH_TAPS]>,
 }
 
-/// Several modal forms stepped together from one input stream.
+/// Several modal forms stepped together from the same inputs: the immutable part of a plan.
 #[derive(Debug, Clone)]
 pub(crate) struct ModalBank {
     groups: Vec<Group>,
+    /// Inputs 1, 2, …: per input, per group (empty for a single-input bank).
+    more_inputs: Vec<Vec<InputLanes>>,
     rows: Vec<Row>,
     /// When every model fits one group (the built-in ones do): the rows of each group.
     group_rows: Option<Vec<Vec<usize>>>,
-    /// Folded state z′ per group.
+    isa: Isa,
+}
+
+/// One stream's state of a [`ModalBank`]: folded state z′ per group, input history.
+#[derive(Debug, Clone)]
+pub(crate) struct ModalState {
     zr: Vec<[f64; LANES]>,
     zi: Vec<[f64; LANES]>,
-    /// u[k−1], u[k−2].
-    u1: f64,
-    u2: f64,
+    /// u_j[k−1] and u_j[k−2] per input j.
+    u1: Vec<f64>,
+    u2: Vec<f64>,
+}
+
+impl ModalState {
+    pub fn reset(&mut self) {
+        self.zr.iter_mut().for_each(|z| *z = [0.0; LANES]);
+        self.zi.iter_mut().for_each(|z| *z = [0.0; LANES]);
+        self.u1.iter_mut().for_each(|u| *u = 0.0);
+        self.u2.iter_mut().for_each(|u| *u = 0.0);
+    }
 }
 
 impl ModalBank {
-    pub fn new(forms: &[ModalForm]) -> ModalBank {
+    /// Stacks `forms` (which all take the same number of inputs) for the kernel built for `isa`.
+    pub fn new(forms: &[ModalForm], isa: Isa) -> ModalBank {
+        let n_inputs = forms.first().map_or(1, |f| f.inputs.len());
         let mut groups = Vec::new();
+        let mut more_inputs = vec![Vec::new(); n_inputs.saturating_sub(1)];
         let mut rows = Vec::new();
         for f in forms {
             let first = groups.len();
             let ng = f.blocks.len().div_ceil(LANES);
             for gi in 0..ng {
                 let mut g = Group::default();
+                let mut more = vec![InputLanes::default(); more_inputs.len()];
                 for l in 0..LANES {
                     let b = gi * LANES + l;
                     if b < f.blocks.len() {
                         let [a11, a12, a21, a22] = f.blocks[b];
                         (g.a11[l], g.a12[l], g.a21[l], g.a22[l]) = (a11, a12, a21, a22);
-                        (g.hr[l], g.hi[l]) = (f.inputs[b][0], f.inputs[b][1]);
+                        (g.hr[l], g.hi[l]) = (f.inputs[0][b][0], f.inputs[0][b][1]);
+                        for (j, x) in more.iter_mut().enumerate() {
+                            (x.hr[l], x.hi[l]) = (f.inputs[j + 1][b][0], f.inputs[j + 1][b][1]);
+                        }
                     }
                 }
                 groups.push(g);
+                for (j, x) in more.into_iter().enumerate() {
+                    more_inputs[j].push(x);
+                }
             }
             for (r, coefs) in f.rows.iter().enumerate() {
                 let mut cr = vec![[0.0; LANES]; ng];
@@ -263,7 +318,8 @@ impl ModalBank {
                     first_group: first,
                     cr,
                     ci,
-                    e: f.e[r],
+                    e: f.e[0][r],
+                    e_more: f.e[1..].iter().map(|e| e[r]).collect(),
                 });
             }
         }
@@ -279,12 +335,22 @@ impl ModalBank {
         });
         ModalBank {
             groups,
+            more_inputs,
             rows,
             group_rows,
+            isa,
+        }
+    }
+
+    /// A stream at rest.
+    pub fn state(&self) -> ModalState {
+        let ng = self.groups.len();
+        let m = self.n_inputs();
+        ModalState {
             zr: vec![[0.0; LANES]; ng],
             zi: vec![[0.0; LANES]; ng],
-            u1: 0.0,
-            u2: 0.0,
+            u1: vec![0.0; m],
+            u2: vec![0.0; m],
         }
     }
 
@@ -292,66 +358,70 @@ impl ModalBank {
         self.rows.len()
     }
 
-    pub fn reset(&mut self) {
-        self.zr.iter_mut().for_each(|z| *z = [0.0; LANES]);
-        self.zi.iter_mut().for_each(|z| *z = [0.0; LANES]);
-        self.u1 = 0.0;
-        self.u2 = 0.0;
+    pub fn n_inputs(&self) -> usize {
+        1 + self.more_inputs.len()
     }
 
-    /// Planar output: row r of sample k at `output[r·len + k]`.
-    pub fn process(&mut self, input: &[f64], output: &mut [f64]) {
+    pub fn isa(&self) -> Isa {
+        self.isa
+    }
+
+    /// Planar output: row r of sample k at `output[r·len + k]`; one input slice per input, all
+    /// of one length.
+    pub fn process(&self, st: &mut ModalState, inputs: &[&[f64]], output: &mut [f64]) {
+        let len = inputs.first().map_or(0, |u| u.len());
+        assert!(
+            inputs.len() == self.n_inputs() && inputs.iter().all(|u| u.len() == len),
+            "give {} input slices of one length",
+            self.n_inputs()
+        );
         assert_eq!(
             output.len(),
-            self.rows.len() * input.len(),
+            self.rows.len() * len,
             "output must hold {} rows × {} samples (planar)",
             self.rows.len(),
-            input.len()
+            len
         );
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx512f")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
-                // SAFETY: the features were detected at run time.
-                return unsafe { self.process_avx512(input, output) };
-            }
-            if std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
-                // SAFETY: the features were detected at run time.
-                return unsafe { self.process_avx2(input, output) };
-            }
+        match self.isa.kind() {
+            Kind::Scalar => self.dispatch(st, inputs, output),
+            // SAFETY: an Isa of this kind exists only after `Isa::avx512` detected the features.
+            #[cfg(target_arch = "x86_64")]
+            Kind::Avx512 => unsafe { self.process_avx512(st, inputs, output) },
+            // SAFETY: an Isa of this kind exists only after `Isa::avx2` detected the features.
+            #[cfg(target_arch = "x86_64")]
+            Kind::Avx2 => unsafe { self.process_avx2(st, inputs, output) },
         }
-        self.dispatch(input, output)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx2,fma")]
-    unsafe fn process_avx512(&mut self, input: &[f64], output: &mut [f64]) {
-        self.dispatch(input, output)
+    fn process_avx512(&self, st: &mut ModalState, inputs: &[&[f64]], output: &mut [f64]) {
+        self.dispatch(st, inputs, output)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    unsafe fn process_avx2(&mut self, input: &[f64], output: &mut [f64]) {
-        self.dispatch(input, output)
+    fn process_avx2(&self, st: &mut ModalState, inputs: &[&[f64]], output: &mut [f64]) {
+        self.dispatch(st, inputs, output)
     }
 
     /// Up to four groups (e.g. bare + two gloves = 3): the state and the step coefficients live
     /// in fixed-size locals the compiler keeps in registers. More: the same arithmetic with the
-    /// state in memory.
+    /// state in memory. Several inputs: the general kernel.
     #[inline(always)]
-    fn dispatch(&mut self, input: &[f64], output: &mut [f64]) {
+    fn dispatch(&self, st: &mut ModalState, inputs: &[&[f64]], output: &mut [f64]) {
+        let [input] = inputs else {
+            return self.several_inputs(st, inputs, output);
+        };
         if self.group_rows.is_none() {
-            return self.dynamic(input, output);
+            return self.dynamic(st, input, output);
         }
         match self.groups.len() {
-            1 => self.fixed::<1>(input, output),
-            2 => self.fixed::<2>(input, output),
-            3 => self.fixed::<3>(input, output),
-            4 => self.fixed::<4>(input, output),
-            _ => self.dynamic(input, output),
+            1 => self.fixed::<1>(st, input, output),
+            2 => self.fixed::<2>(st, input, output),
+            3 => self.fixed::<3>(st, input, output),
+            4 => self.fixed::<4>(st, input, output),
+            _ => self.dynamic(st, input, output),
         }
     }
 
@@ -375,19 +445,24 @@ impl ModalBank {
             }
         }
         let s = ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7]));
-        s + row.e[0].mul_add(u, row.e[1].mul_add(u1, row.e[2] * u2))
+        s + Self::feedthrough(&row.e, u, u1, u2)
     }
 
     #[inline(always)]
-    fn fixed<const G: usize>(&mut self, input: &[f64], output: &mut [f64]) {
+    fn feedthrough(e: &[f64; FEEDTHROUGH_TAPS], u: f64, u1: f64, u2: f64) -> f64 {
+        e[0].mul_add(u, e[1].mul_add(u1, e[2] * u2))
+    }
+
+    #[inline(always)]
+    fn fixed<const G: usize>(&self, st: &mut ModalState, input: &[f64], output: &mut [f64]) {
         let len = input.len();
         let groups: [Group; G] = std::array::from_fn(|g| self.groups[g]);
         let Some(group_rows) = self.group_rows.as_ref() else {
-            return self.dynamic(input, output);
+            return self.dynamic(st, input, output);
         };
-        let mut zr: [[f64; LANES]; G] = std::array::from_fn(|g| self.zr[g]);
-        let mut zi: [[f64; LANES]; G] = std::array::from_fn(|g| self.zi[g]);
-        let (mut u1, mut u2) = (self.u1, self.u2);
+        let mut zr: [[f64; LANES]; G] = std::array::from_fn(|g| st.zr[g]);
+        let mut zi: [[f64; LANES]; G] = std::array::from_fn(|g| st.zi[g]);
+        let (mut u1, mut u2) = (st.u1[0], st.u2[0]);
         for (k, &u) in input.iter().enumerate() {
             for g in 0..G {
                 Self::step(&groups[g], &mut zr[g], &mut zi[g], u1);
@@ -403,28 +478,71 @@ impl ModalBank {
             u2 = u1;
             u1 = u;
         }
-        self.zr[..G].copy_from_slice(&zr);
-        self.zi[..G].copy_from_slice(&zi);
-        (self.u1, self.u2) = (u1, u2);
+        st.zr[..G].copy_from_slice(&zr);
+        st.zi[..G].copy_from_slice(&zi);
+        (st.u1[0], st.u2[0]) = (u1, u2);
     }
 
     #[inline(always)]
-    fn dynamic(&mut self, input: &[f64], output: &mut [f64]) {
+    fn dynamic(&self, st: &mut ModalState, input: &[f64], output: &mut [f64]) {
         let len = input.len();
-        let (mut u1, mut u2) = (self.u1, self.u2);
+        let (mut u1, mut u2) = (st.u1[0], st.u2[0]);
         for (k, &u) in input.iter().enumerate() {
-            for ((g, zr), zi) in self.groups.iter().zip(&mut self.zr).zip(&mut self.zi) {
+            for ((g, zr), zi) in self.groups.iter().zip(&mut st.zr).zip(&mut st.zi) {
                 Self::step(g, zr, zi, u1);
             }
             for (r, row) in self.rows.iter().enumerate() {
                 let n = row.cr.len();
                 let f = row.first_group;
-                output[r * len + k] =
-                    Self::out(row, &self.zr[f..f + n], &self.zi[f..f + n], u, u1, u2);
+                output[r * len + k] = Self::out(row, &st.zr[f..f + n], &st.zi[f..f + n], u, u1, u2);
             }
             u2 = u1;
             u1 = u;
         }
-        (self.u1, self.u2) = (u1, u2);
+        (st.u1[0], st.u2[0]) = (u1, u2);
+    }
+
+    /// Several inputs: input 0's terms exactly as in the single-input kernels, each further
+    /// input's added with one more fused multiply-add (state in memory).
+    #[inline(always)]
+    fn several_inputs(&self, st: &mut ModalState, inputs: &[&[f64]], output: &mut [f64]) {
+        let len = inputs.first().map_or(0, |u| u.len());
+        for k in 0..len {
+            for (gi, g) in self.groups.iter().enumerate() {
+                let mut hu_r = [0.0; LANES];
+                let mut hu_i = [0.0; LANES];
+                for l in 0..LANES {
+                    hu_r[l] = g.hr[l] * st.u1[0];
+                    hu_i[l] = g.hi[l] * st.u1[0];
+                }
+                for (more, &u1) in self.more_inputs.iter().zip(&st.u1[1..]) {
+                    let x = &more[gi];
+                    for l in 0..LANES {
+                        hu_r[l] = x.hr[l].mul_add(u1, hu_r[l]);
+                        hu_i[l] = x.hi[l].mul_add(u1, hu_i[l]);
+                    }
+                }
+                let (zr, zi) = (&mut st.zr[gi], &mut st.zi[gi]);
+                for l in 0..LANES {
+                    let (r, i) = (zr[l], zi[l]);
+                    zr[l] = g.a11[l].mul_add(r, g.a12[l].mul_add(i, hu_r[l]));
+                    zi[l] = g.a21[l].mul_add(r, g.a22[l].mul_add(i, hu_i[l]));
+                }
+            }
+            for (r, row) in self.rows.iter().enumerate() {
+                let n = row.cr.len();
+                let f = row.first_group;
+                let (zr, zi) = (&st.zr[f..f + n], &st.zi[f..f + n]);
+                let mut y = Self::out(row, zr, zi, inputs[0][k], st.u1[0], st.u2[0]);
+                for (j, e) in row.e_more.iter().enumerate() {
+                    y += Self::feedthrough(e, inputs[j + 1][k], st.u1[j + 1], st.u2[j + 1]);
+                }
+                output[r * len + k] = y;
+            }
+            for (j, u) in inputs.iter().enumerate() {
+                st.u2[j] = st.u1[j];
+                st.u1[j] = u[k];
+            }
+        }
     }
 }

@@ -45,22 +45,34 @@ pub struct Accuracy {
     pub worst_site: Site,
 }
 
-/// Everything a kernel needs: `x[k] = Φ·x[k−1] + Γ0·u[k−1] + Γ1·u[k]`,
-/// `y[k] = C·x[k] + Σ_m E[:, m]·u[k−m]`.
+/// Everything a kernel needs: `x[k] = Φ·x[k−1] + Σ_j (Γ0_j·u_j[k−1] + Γ1_j·u_j[k])`,
+/// `y[k] = C·x[k] + Σ_j Σ_m E_j[:, m]·u_j[k−m]`, with one Γ0_j, Γ1_j, E_j per input j. Each
+/// input is planned on its own (the band correction fits one column of B′ and one FIR per
+/// input), so a single-input plan is exactly what it always was.
 #[derive(Debug, Clone)]
 pub(crate) struct Plan {
     pub sample_rate_hz: f64,
     pub a: DMatrix<f64>,
-    /// Input vector of the continuous system actually simulated (B′ when corrected, else B).
-    pub b: DVector<f64>,
+    /// Input vectors of the continuous system actually simulated (B′ when corrected, else B),
+    /// one per input.
+    pub b: Vec<DVector<f64>>,
     pub c: DMatrix<f64>,
     pub phi: DMatrix<f64>,
-    pub gamma0: DVector<f64>,
-    pub gamma1: DVector<f64>,
-    /// Feed-through FIR, sites × FEEDTHROUGH_TAPS (zero when uncorrected).
-    pub e: DMatrix<f64>,
+    pub gamma0: Vec<DVector<f64>>,
+    pub gamma1: Vec<DVector<f64>>,
+    /// Feed-through FIR per input, sites × FEEDTHROUGH_TAPS (zero when uncorrected).
+    pub e: Vec<DMatrix<f64>>,
     pub outputs: Vec<Site>,
     pub accuracy: Accuracy,
+}
+
+/// The continuous response of every output (rows) to every input (columns) at f Hz.
+pub(crate) type Truth<'a> = &'a dyn Fn(f64) -> Option<DMatrix<Complex<f64>>>;
+
+/// Column `j` of `truth(f)`, if it has `outputs` rows and more than `j` columns.
+fn column_of(truth: Truth<'_>, f: f64, outputs: usize, j: usize) -> Option<Vec<Complex<f64>>> {
+    let t = truth(f)?;
+    (t.nrows() == outputs && j < t.ncols()).then(|| t.column(j).iter().copied().collect())
 }
 
 /// Why planning failed, in words (the caller names the model).
@@ -117,7 +129,8 @@ fn resolvent_times(
 
 impl Plan {
     /// Plans the simulation of `ss` at `sample_rate_hz`; `correct` enables the band correction.
-    /// `truth(f)` is the continuous response of every output at f Hz (f = 0: the static gain):
+    /// `truth(f)` is the continuous response of every output to every input at f Hz
+    /// (f = 0: the static gain):
     /// the band correction is fitted to it and the accuracy measured against it. Pass the
     /// model's second-order response: `ss.freqresp` loses every digit on stiff gloves (B grows
     /// like c², 10²¹ at c = 10⁸ N·s/m, and it is 480 % off there), while the FOH step itself
@@ -127,7 +140,7 @@ impl Plan {
         ss: &StateSpace,
         sample_rate_hz: f64,
         correct: bool,
-        truth: &dyn Fn(f64) -> Option<Vec<Complex<f64>>>,
+        truth: Truth<'_>,
     ) -> Result<Plan, Reason> {
         if !(finite(&ss.a) && ss.b.iter().all(|v| v.is_finite()) && finite(&ss.c)) {
             return Err(
@@ -140,18 +153,27 @@ impl Plan {
             format!("the matrix exponential e^(A·T) at {sample_rate_hz} Hz cannot be computed (too stiff or not finite)")
         })?;
         let s = ss.c.nrows();
-        let (b, e) = if correct {
-            fit_correction(ss, sample_rate_hz, &phi, &q0, &q1, truth)?
-        } else {
-            (ss.b.clone(), DMatrix::zeros(s, FEEDTHROUGH_TAPS))
-        };
-        let gamma0 = &q0 * &b;
-        let gamma1 = &q1 * &b;
-        if !(finite(&phi)
-            && finite(&e)
-            && gamma0.iter().chain(gamma1.iter()).all(|v| v.is_finite()))
-        {
-            return Err("its discretised matrices (Φ, Γ0, Γ1, feed-through) are not finite".into());
+        let (mut b, mut e, mut gamma0, mut gamma1) = (vec![], vec![], vec![], vec![]);
+        for j in 0..ss.n_inputs() {
+            let (bj, ej) = if correct {
+                let truth_j = |f: f64| column_of(truth, f, s, j);
+                fit_correction(&ss.c, sample_rate_hz, &phi, &q0, &q1, &truth_j)?
+            } else {
+                (
+                    ss.b.column(j).into_owned(),
+                    DMatrix::zeros(s, FEEDTHROUGH_TAPS),
+                )
+            };
+            let (g0, g1) = (&q0 * &bj, &q1 * &bj);
+            if !(finite(&phi) && finite(&ej) && g0.iter().chain(g1.iter()).all(|v| v.is_finite())) {
+                return Err(
+                    "its discretised matrices (Φ, Γ0, Γ1, feed-through) are not finite".into(),
+                );
+            }
+            b.push(bj);
+            e.push(ej);
+            gamma0.push(g0);
+            gamma1.push(g1);
         }
         let mut plan = Plan {
             sample_rate_hz,
@@ -167,43 +189,48 @@ impl Plan {
                 max_magnitude_error: 0.0,
                 max_phase_error_rad: 0.0,
                 worst_freq_hz: 0.0,
-                worst_site: ss.outputs.first().copied().unwrap_or(Site::Fingers),
+                worst_site: ss.outputs.first().copied().unwrap_or(Site::FINGERS),
             },
         };
         plan.accuracy = plan.measure_by(&THIRD_OCTAVE_CENTRES_HZ, truth);
         Ok(plan)
     }
 
-    /// Discrete frequency response of every output at `freq_hz`; `None` if it does not exist
-    /// (a pole on the unit circle).
-    pub fn response(&self, freq_hz: f64) -> Option<Vec<Complex<f64>>> {
+    /// Discrete frequency response of every output (rows) to every input (columns) at
+    /// `freq_hz`; `None` if it does not exist (a pole on the unit circle).
+    pub fn response(&self, freq_hz: f64) -> Option<DMatrix<Complex<f64>>> {
         let z = Complex::from_polar(
             1.0,
             2.0 * std::f64::consts::PI * freq_hz / self.sample_rate_hz,
         );
-        let g = DMatrix::from_fn(self.phi.nrows(), 1, |i, _| {
-            cx(self.gamma0[i]) + z * self.gamma1[i]
-        });
-        let r = resolvent_times(&self.phi, &self.c, &g, z)?;
-        let h = (0..self.c.nrows())
-            .map(|s| {
-                let mut h = r[(s, 0)];
+        let mut h = DMatrix::zeros(self.c.nrows(), self.gamma0.len());
+        for (j, ((g0, g1), e)) in self
+            .gamma0
+            .iter()
+            .zip(&self.gamma1)
+            .zip(&self.e)
+            .enumerate()
+        {
+            let g = DMatrix::from_fn(self.phi.nrows(), 1, |i, _| cx(g0[i]) + z * g1[i]);
+            let r = resolvent_times(&self.phi, &self.c, &g, z)?;
+            for s in 0..self.c.nrows() {
+                let mut hs = r[(s, 0)];
                 for m in 0..FEEDTHROUGH_TAPS {
-                    h += cx(self.e[(s, m)]) * z.powi(-(m as i32));
+                    hs += cx(e[(s, m)]) * z.powi(-(m as i32));
                 }
-                h
-            })
-            .collect();
+                h[(s, j)] = hs;
+            }
+        }
         Some(h)
     }
 
-    /// Worst error of [`Plan::response`] against the continuous truth (one value per output,
+    /// Worst error of [`Plan::response`] against the continuous truth (outputs × inputs,
     /// `None` if unknown) over `freqs`. Anything not finite (no response, a NaN) counts as an
     /// infinite error, so that it can never pass for an accurate plan.
     pub fn measure_by(
         &self,
         freqs: &[f64],
-        truth: impl Fn(f64) -> Option<Vec<Complex<f64>>>,
+        truth: impl Fn(f64) -> Option<DMatrix<Complex<f64>>>,
     ) -> Accuracy {
         let mut acc = self.accuracy;
         acc.max_magnitude_error = 0.0;
@@ -216,14 +243,14 @@ impl Plan {
                 acc.worst_freq_hz = f;
                 return acc;
             };
-            if truth.len() != outputs || h.len() != outputs {
+            if truth.shape() != h.shape() || h.nrows() != outputs {
                 acc.max_magnitude_error = f64::INFINITY;
                 acc.max_phase_error_rad = f64::INFINITY;
                 acc.worst_freq_hz = f;
                 return acc;
             };
-            for s in 0..outputs {
-                let r = h[s] / truth[s];
+            for (s, j) in (0..h.ncols()).flat_map(|j| (0..outputs).map(move |s| (s, j))) {
+                let r = h[(s, j)] / truth[(s, j)];
                 let mut mag = (r.norm() - 1.0).abs();
                 let mut ph = r.arg().abs();
                 if !mag.is_finite() || !ph.is_finite() {
@@ -241,9 +268,10 @@ impl Plan {
     }
 }
 
-/// Weighted least-squares fit of B′ and E (module doc). Returns (B′, E).
+/// Weighted least-squares fit of one input's B′ column and E (module doc), against that
+/// input's `truth` (one value per output). Returns (B′, E).
 fn fit_correction(
-    ss: &StateSpace,
+    c: &DMatrix<f64>,
     fs: f64,
     phi: &DMatrix<f64>,
     q0: &DMatrix<f64>,
@@ -251,7 +279,7 @@ fn fit_correction(
     truth: &dyn Fn(f64) -> Option<Vec<Complex<f64>>>,
 ) -> Result<(DVector<f64>, DMatrix<f64>), Reason> {
     let n = phi.nrows();
-    let s = ss.c.nrows();
+    let s = c.nrows();
     let nt = FEEDTHROUGH_TAPS;
     let nu = n + s * nt;
     let fb = (1400.0f64).min(0.35 * fs);
@@ -290,7 +318,7 @@ fn fit_correction(
         };
         let z = Complex::from_polar(1.0, 2.0 * std::f64::consts::PI * f / fs);
         let m = &q0c + &q1c * z;
-        let res = resolvent_times(phi, &ss.c, &m, z).ok_or_else(|| {
+        let res = resolvent_times(phi, c, &m, z).ok_or_else(|| {
             format!("its discrete system has a pole on the unit circle at {f:.1} Hz")
         })?;
         let peak = truth.iter().map(|t| t.norm()).fold(0.0, f64::max);
@@ -343,7 +371,7 @@ fn fit_correction(
         .lu()
         .solve(&((q0 + q1) * &b))
         .ok_or("I − Φ is singular (a state that never decays)")?;
-    let h1 = &ss.c * x;
+    let h1 = c * x;
     for si in 0..s {
         let sum: f64 = e.row(si).iter().sum();
         e[(si, 0)] += dc[si] - h1[si] - sum;
@@ -367,7 +395,7 @@ mod tests {
         let mut aug = DMatrix::zeros(n + 2, n + 2);
         aug.view_mut((0, 0), (n, n)).copy_from(&(&ss.a * t));
         for i in 0..n {
-            aug[(i, n)] = ss.b[i] * t;
+            aug[(i, n)] = ss.b[(i, 0)] * t;
         }
         aug[(n, n + 1)] = 1.0;
         let e = expm(&aug);
@@ -376,8 +404,8 @@ mod tests {
         let (phi, q0, q1) = foh_matrices(&ss.a, t).unwrap();
         let rel = |a: &DMatrix<f64>, b: &DMatrix<f64>| (a - b).norm() / b.norm();
         assert!(rel(&phi, &e.view((0, 0), (n, n)).into_owned()) < 1e-12);
-        assert!((&q0 * &ss.b - g0.column(0)).norm() < 1e-11 * g0.norm());
-        assert!((&q1 * &ss.b - g1.column(0)).norm() < 1e-11 * g1.norm());
+        assert!((&q0 * &ss.b - &g0).norm() < 1e-11 * g0.norm());
+        assert!((&q1 * &ss.b - &g1).norm() < 1e-11 * g1.norm());
     }
 
     #[test]

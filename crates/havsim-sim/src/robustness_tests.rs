@@ -251,7 +251,7 @@ fn check_case(model_text: Option<String>, glove_text: Option<String>, integrator
         let Ok(m) = Model::build(&file, g.as_ref()) else {
             return;
         };
-        let _ = m.transmissibility(Site::Fingers, 100.0);
+        let _ = m.transmissibility(Site::FINGERS, 100.0);
         let _ = m.modes();
         let _ = plan_and_run(&m, 10_000.0, integrator);
     });

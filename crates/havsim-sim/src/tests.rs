@@ -2,7 +2,7 @@
 //! streaming contract.
 
 use super::*;
-use nalgebra::{Complex, DMatrix, DVector};
+use nalgebra::{Complex, DMatrix};
 use std::f64::consts::PI;
 
 const GLOVES: [&str; 3] = ["bare", "air-bladder", "gel-filled"];
@@ -216,7 +216,10 @@ fn modal_equals_dense() {
             let mut a = Simulator::with_options(&m, &sites, fs, Integrator::Exact, opt).unwrap();
             let mut b =
                 Simulator::with_options(&m, &sites, fs, Integrator::ExactDense, opt).unwrap();
-            assert!(matches!(a.kernel, Kernel::Modal(_)), "{g}: no modal form");
+            assert!(
+                matches!(a.plan.kernel, Kernel::Modal(_)),
+                "{g}: no modal form"
+            );
             let ya = run(&mut a, &u);
             let yb = run(&mut b, &u);
             let peak = yb.iter().fold(0.0f64, |m, v| m.max(v.abs()));
@@ -322,7 +325,7 @@ fn many_models_take_the_general_kernel() {
     // the one-model kernels.
     let names = ["bare", "air-bladder", "gel-filled", "bare", "gel-filled"];
     let models: Vec<Model> = names.iter().map(|g| model(g)).collect();
-    let sites = [Site::Fingers, Site::Forearm];
+    let sites = [Site::FINGERS, Site::FOREARM];
     let spec: Vec<(&Model, &[Site])> = models.iter().map(|m| (m, &sites[..])).collect();
     let u = noise(300, 5);
     let mut multi = MultiSimulator::new(&spec, 16_000.0).unwrap();
@@ -331,7 +334,7 @@ fn many_models_take_the_general_kernel() {
     for (i, m) in models.iter().enumerate() {
         let mut sim = Simulator::new(m, &sites, 16_000.0, Integrator::Exact).unwrap();
         let y = run(&mut sim, &u);
-        let r = multi.row(i, Site::Fingers).unwrap();
+        let r = multi.row(i, Site::FINGERS).unwrap();
         assert_eq!(&all[r * u.len()..(r + 2) * u.len()], &y[..]);
     }
 }
@@ -367,7 +370,7 @@ fn step_settles_to_static_gain() {
         let n = 30_000;
         let y = run(&mut sim, &vec![1.0; n]);
         let k = &m.matrices.k;
-        let gain: DVector<f64> = k.clone().lu().solve(&m.matrices.k_in).unwrap();
+        let gain: DMatrix<f64> = k.clone().lu().solve(&m.matrices.k_in).unwrap();
         for (s, site) in sites.iter().enumerate() {
             let want = gain[m.coordinate_of(*site).unwrap()];
             let got = y[s * n + n - 1];
@@ -419,7 +422,7 @@ fn sample_rate_limits() {
 fn site_and_integrator_errors() {
     let m = model("bare");
     assert!(matches!(
-        Simulator::new(&m, &[Site::GlovePalm], 10_000.0, Integrator::Exact),
+        Simulator::new(&m, &[Site::GLOVE_PALM], 10_000.0, Integrator::Exact),
         Err(SimError::Site(_))
     ));
     assert_eq!(

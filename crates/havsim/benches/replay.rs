@@ -67,9 +67,9 @@ fn bench(c: &mut Criterion) {
         "MultiSimulator::new, bare + 2 gloves, 3 sites, 10 kHz",
         |b| {
             let sites = [
-                havsim_model::Site::Fingers,
-                havsim_model::Site::Palm,
-                havsim_model::Site::Forearm,
+                havsim_model::Site::FINGERS,
+                havsim_model::Site::PALM,
+                havsim_model::Site::FOREARM,
             ];
             let spec: Vec<(&havsim_model::Model, &[havsim_model::Site])> =
                 models.iter().map(|m| (m, &sites[..])).collect();

@@ -39,12 +39,12 @@ pub struct GloveTestResult {
     pub method: String,
 }
 
-const SITES: [(Site, &str); 2] = [(Site::GlovePalm, "palm"), (Site::GloveFingers, "fingers")];
+const SITES: [(Site, &str); 2] = [(Site::GLOVE_PALM, "palm"), (Site::GLOVE_FINGERS, "fingers")];
 
 fn gloved(models: &[Model]) -> Result<Vec<&Model>, JobError> {
     let g: Vec<&Model> = models
         .iter()
-        .filter(|m| m.coordinate_of(Site::GlovePalm).is_some())
+        .filter(|m| m.coordinate_of(Site::GLOVE_PALM).is_some())
         .collect();
     if g.is_empty() {
         return Err(JobError::Invalid("the glove test needs a glove: give --glove air-bladder, --glove gel-filled or a glove file (bare has no glove surface)".into()));
@@ -111,7 +111,7 @@ pub fn glove_test_simulated(
         p.seed = seed;
         let mut src = Synth::new(profile, p)?;
         let opts = ReplayOptions {
-            sites: vec![Site::GlovePalm, Site::GloveFingers],
+            sites: vec![Site::GLOVE_PALM, Site::GLOVE_FINGERS],
             settle_s,
             integrator,
             ..ReplayOptions::default()

@@ -4,18 +4,19 @@ use std::path::Path;
 
 use havsim_model::{Glove, Model, ModelError, ModelFile};
 
-/// What a job runs when the user names no glove: the bare hand and both built-in gloves.
-pub const DEFAULT_GLOVES: &[&str] = &["bare", "air-bladder", "gel-filled"];
-
 /// Builds one model per glove spec (`bare`, a built-in glove name, or a glove file), from the
-/// built-in bent-arm model or from `model_file`. An empty `gloves` means [`DEFAULT_GLOVES`].
+/// built-in bent-arm model or from `model_file`. An empty `gloves` means
+/// [`havsim_model::default_gloves`]: the bare hand and every built-in glove.
 pub fn load_models(model_file: Option<&Path>, gloves: &[String]) -> Result<Vec<Model>, ModelError> {
     let file = match model_file {
         Some(p) => ModelFile::from_path(p)?,
         None => ModelFile::builtin(),
     };
     let specs: Vec<String> = if gloves.is_empty() {
-        DEFAULT_GLOVES.iter().map(|s| s.to_string()).collect()
+        havsim_model::default_gloves()
+            .into_iter()
+            .map(String::from)
+            .collect()
     } else {
         gloves.to_vec()
     };

@@ -92,7 +92,7 @@ impl PlanCache {
 impl Default for ReplayOptions {
     fn default() -> Self {
         ReplayOptions {
-            sites: vec![Site::Fingers, Site::Palm, Site::Forearm],
+            sites: vec![Site::FINGERS, Site::PALM, Site::FOREARM],
             settle_s: 0.0,
             integrator: Integrator::Exact,
             bands: false,
@@ -848,7 +848,7 @@ mod tests {
         };
         let r = run(&models, &opts);
         for m in &models {
-            for site in [Site::Fingers, Site::Palm, Site::Forearm] {
+            for site in [Site::FINGERS, Site::PALM, Site::FOREARM] {
                 let want = (TONES
                     .iter()
                     .map(|&(f, a)| {
@@ -994,7 +994,7 @@ mod tests {
     fn missing_sites_and_a_silent_signal_are_warned() {
         let models = load_models(None, &[]).unwrap();
         let opts = ReplayOptions {
-            sites: vec![Site::GlovePalm],
+            sites: vec![Site::GLOVE_PALM],
             ..ReplayOptions::default()
         };
         let r = run(&models, &opts);
@@ -1206,7 +1206,7 @@ mod tests {
         let fingers = r.results.iter().find(|x| x.site == "fingers").unwrap();
         let want = 4.0 * analog_magnitude(Weighting::Wh, 125.0) / 2f64.sqrt()
             * models[0]
-                .transmissibility(Site::Fingers, 125.0)
+                .transmissibility(Site::FINGERS, 125.0)
                 .unwrap()
                 .norm();
         assert!(

@@ -94,7 +94,8 @@ mod tests {
     #[test]
     fn rows_skip_sites_a_model_lacks() {
         let models = load_models(None, &[]).unwrap();
-        let rows = transmissibility(&models, &Site::ALL, &[12.0, 145.0]);
+        // every site of the model file (a gloved model has them all)
+        let rows = transmissibility(&models, &models[1].sites(), &[12.0, 145.0]);
         // bare: 3 sites; each glove: 5 sites
         assert_eq!(rows.len(), (3 + 5 + 5) * 2);
         let r = &rows[0];
@@ -102,7 +103,7 @@ mod tests {
             (r.glove.as_str(), r.site.as_str(), r.freq_hz),
             ("bare", "fingers", 12.0)
         );
-        let t = models[0].transmissibility(Site::Fingers, 12.0).unwrap();
+        let t = models[0].transmissibility(Site::FINGERS, 12.0).unwrap();
         assert_eq!(r.magnitude, t.norm());
     }
 

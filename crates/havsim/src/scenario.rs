@@ -202,9 +202,9 @@ impl Scenario {
         };
 
         let gloves = match raw.scenario.gloves {
-            None => crate::models::DEFAULT_GLOVES
-                .iter()
-                .map(|s| s.to_string())
+            None => havsim_model::default_gloves()
+                .into_iter()
+                .map(String::from)
                 .collect(),
             Some(g) => {
                 let line = line_of(text, g.span().start);
@@ -214,7 +214,7 @@ impl Scenario {
                 }
                 g.into_iter()
                     .map(|s| {
-                        if s == "bare" || havsim_model::BUILTIN_GLOVES.contains(&s.as_str()) {
+                        if s == havsim_model::BARE || havsim_model::builtin_glove(&s).is_some() {
                             s
                         } else {
                             resolve(&s).display().to_string()
@@ -225,7 +225,7 @@ impl Scenario {
         };
 
         let sites = match raw.options.sites {
-            None => vec![Site::Fingers, Site::Palm, Site::Forearm],
+            None => havsim_model::ModelFile::builtin().default_sites,
             Some(s) => {
                 let line = line_of(text, s.span().start);
                 s.into_inner()

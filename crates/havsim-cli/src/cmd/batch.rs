@@ -263,11 +263,10 @@ fn write_outputs(out: &mut OutputDir, r: &BatchResult, models: &[Model]) -> Resu
 
     // Fig. 4 for the scenario's gloves
     let freqs = default_sweep();
-    let sites = [
-        havsim_model::Site::Fingers,
-        havsim_model::Site::Palm,
-        havsim_model::Site::Forearm,
-    ];
+    let sites = models
+        .first()
+        .map(|m| m.default_sites().to_vec())
+        .unwrap_or_default();
     let pts = transmissibility(models, &sites, &freqs);
     put(
         "transmissibility.svg",

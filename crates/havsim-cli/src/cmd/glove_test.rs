@@ -73,7 +73,10 @@ fn check_simulation(d: f64, fs: f64) -> Result<Vec<String>> {
 pub fn run(a: Args) -> Result<ExitCode> {
     let mut args = a.models.clone();
     if args.gloves.is_empty() {
-        args.gloves = vec!["air-bladder".into(), "gel-filled".into()];
+        args.gloves = havsim_model::BUILTIN_GLOVES
+            .iter()
+            .map(|g| g.name.to_string())
+            .collect();
     }
     let models = args.load()?;
     let mut results = glove_test(&models)?;

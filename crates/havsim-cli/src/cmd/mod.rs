@@ -16,14 +16,24 @@ use std::path::PathBuf;
 /// Model and glove selection, shared by every command that builds models.
 #[derive(clap::Args, Debug, Clone)]
 pub struct ModelArgs {
-    /// Glove: `bare`, a built-in glove (`air-bladder`, `gel-filled`) or a glove file (TOML;
-    /// `havsim glove template` prints one). Repeatable. The default is given under EXAMPLES below.
-    #[arg(long = "glove", value_name = "NAME|FILE")]
+    #[arg(long = "glove", value_name = "NAME|FILE", help = glove_help())]
     pub gloves: Vec<String>,
     /// A model file to use instead of the built-in bent-arm model (`havsim model template`
     /// prints it; `havsim docs model` explains it). Default: the built-in model.
     #[arg(long = "model", value_name = "FILE")]
     pub model_file: Option<PathBuf>,
+}
+
+/// `--glove`'s help, naming the built-in gloves from havsim-model's table.
+fn glove_help() -> String {
+    let names: Vec<String> = havsim_model::BUILTIN_GLOVES
+        .iter()
+        .map(|g| format!("`{}`", g.name))
+        .collect();
+    format!(
+        "Glove: `bare`, a built-in glove ({}) or a glove file (TOML; `havsim glove template` prints one). Repeatable. The default is given under EXAMPLES below",
+        names.join(", ")
+    )
 }
 
 impl ModelArgs {

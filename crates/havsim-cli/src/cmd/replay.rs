@@ -5,7 +5,6 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result};
 use havsim::replay::{ReplayOptions, ReplayResult, replay};
-use havsim_model::Site;
 
 use super::{ModelArgs, SignalArgs, parse_integrator, report_warnings};
 use crate::cmd::transmissibility::parse_sites;
@@ -63,7 +62,10 @@ pub fn run(a: Args) -> Result<ExitCode> {
         havsim_signal::write::check_writable(p)?;
     }
     let models = a.models.load()?;
-    let sites = parse_sites(&a.sites, &[Site::Fingers, Site::Palm, Site::Forearm])?;
+    let sites = parse_sites(
+        &a.sites,
+        models.first().map_or(&[][..], |m| m.default_sites()),
+    )?;
     let mut src = havsim_signal::open(&a.signal, &a.read.read_options()?)?;
     let opts = ReplayOptions {
         sites,

@@ -6,7 +6,6 @@ use std::process::ExitCode;
 use anyhow::Result;
 use havsim::JobError;
 use havsim::simulate::{channel_names, simulate};
-use havsim_model::Site;
 use havsim_signal::write::{CsvWriter, Format as OutFormat, WavWriter};
 
 use super::{ModelArgs, SignalArgs, parse_integrator, report_warnings};
@@ -44,7 +43,10 @@ pub fn run(a: Args) -> Result<ExitCode> {
         gloves.gloves.push("bare".into());
     }
     let models = gloves.load()?;
-    let sites = parse_sites(&a.sites, &[Site::Fingers, Site::Palm, Site::Forearm])?;
+    let sites = parse_sites(
+        &a.sites,
+        models.first().map_or(&[][..], |m| m.default_sites()),
+    )?;
     let mut src = havsim_signal::open(&a.signal, &a.read.read_options()?)?;
     let fs = src.info().sample_rate_hz;
     let names = channel_names(&models, &sites);

@@ -109,7 +109,10 @@ pub fn run(a: Args) -> Result<ExitCode> {
         havsim_signal::write::check_writable(p)?;
     }
     let models = a.models.load()?;
-    let sites = parse_sites(&a.sites, &[Site::Fingers, Site::Palm, Site::Forearm])?;
+    let sites = parse_sites(
+        &a.sites,
+        models.first().map_or(&[][..], |m| m.default_sites()),
+    )?;
     let explicit = !a.freq.is_empty();
     let freqs = if explicit {
         parse_freqs(&a.freq)?
