@@ -92,8 +92,8 @@ impl DenseKernel {
             for i in 0..n {
                 // input 0 first, as the single-input kernel always did
                 let mut s = self.g0[0][i] * st.u1[0] + self.g1[0][i] * inputs[0][k];
-                for j in 1..inputs.len() {
-                    s += self.g0[j][i] * st.u1[j] + self.g1[j][i] * inputs[j][k];
+                for (j, u) in inputs.iter().enumerate().skip(1) {
+                    s += self.g0[j][i] * st.u1[j] + self.g1[j][i] * u[k];
                 }
                 let phi = &self.phi[i * n..(i + 1) * n];
                 for (p, x) in phi.iter().zip(&st.x) {

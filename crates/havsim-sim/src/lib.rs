@@ -797,6 +797,8 @@ impl MultiSimulator {
     }
 }
 #[cfg(test)]
+mod plan_state_tests;
+#[cfg(test)]
 mod robustness_tests;
 #[cfg(test)]
 mod tests;

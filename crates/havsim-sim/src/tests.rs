@@ -19,7 +19,7 @@ fn run(sim: &mut Simulator, input: &[f64]) -> Vec<f64> {
 }
 
 /// A deterministic pseudo-random signal (xorshift), roughly uniform in [−1, 1].
-fn noise(n: usize, seed: u64) -> Vec<f64> {
+pub(crate) fn noise(n: usize, seed: u64) -> Vec<f64> {
     let mut s = seed.wrapping_mul(0x9E3779B97F4A7C15) | 1;
     (0..n)
         .map(|_| {
