@@ -328,3 +328,90 @@ fn regression_unbounded_model_file_read() {
     assert!(Glove::resolve(path.to_str().unwrap()).is_ok());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn sites_are_names_the_file_declares() {
+    use crate::Site;
+    // a new site name, on the forearm; the fallback order is the bare network's coordinates,
+    // then the gloved network's own sites
+    let text = MODEL
+        .replace(
+            "sites = [\"fingers\", \"palm\", \"forearm\", \"glove-fingers\", \"glove-palm\"]\n",
+            "",
+        )
+        .replace("default_sites = [\"fingers\", \"palm\", \"forearm\"]\n", "")
+        .replace("site = \"forearm\"", "site = \"lower-arm\"");
+    let file = ModelFile::parse(&text, "my-model.toml").unwrap();
+    let lower_arm = Site::new("lower-arm").unwrap();
+    let names = |s: &[Site]| s.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(" ");
+    assert_eq!(
+        names(&file.sites),
+        "fingers palm lower-arm glove-fingers glove-palm"
+    );
+    assert_eq!(names(&file.default_sites), "fingers palm lower-arm");
+    let bare = Model::build(&file, None).unwrap();
+    assert!(bare.coordinate_of(lower_arm).is_some());
+    assert_eq!("lower-arm".parse::<Site>(), Ok(lower_arm));
+    let e = bare.state_space(&[Site::GLOVE_PALM]).unwrap_err();
+    assert!(e.ends_with("its sites are fingers, palm, lower-arm"), "{e}");
+    // the built-in file's explicit lists mean what the fallback meant
+    let builtin = ModelFile::builtin();
+    assert_eq!(
+        names(&builtin.sites),
+        "fingers palm forearm glove-fingers glove-palm"
+    );
+    assert_eq!(names(&builtin.default_sites), "fingers palm forearm");
+    assert_eq!(builtin.inputs, ["z_hh"]);
+}
+
+#[test]
+fn bad_site_lists_and_inputs_name_the_key() {
+    for (from, to, want) in [
+        (
+            "site = \"forearm\"",
+            "site = \"Fore arm\"",
+            "not a site name",
+        ),
+        (
+            "default_sites = [\"fingers\", \"palm\", \"forearm\"]",
+            "default_sites = [\"elbow\"]",
+            "key 'model.default_sites': no coordinate reports site 'elbow'",
+        ),
+        (
+            "default_sites = [\"fingers\", \"palm\", \"forearm\"]",
+            "default_sites = []",
+            "the list is empty",
+        ),
+        (
+            "\"glove-fingers\", \"glove-palm\"]",
+            "\"glove-fingers\"]",
+            "site 'glove-palm' of a coordinate is not listed",
+        ),
+        (
+            "sites = [\"fingers\", \"palm\"",
+            "sites = [\"fingers\", \"fingers\", \"palm\"",
+            "listed twice",
+        ),
+        (
+            "inputs = [\"z_hh\"]",
+            "inputs = [\"z_hh\", \"z_hh\"]",
+            "named twice",
+        ),
+        ("inputs = [\"z_hh\"]", "inputs = []", "give from 1 to 6"),
+        (
+            "inputs = [\"z_hh\"]",
+            "inputs = [\"z_hh\", \"z_f\"]",
+            "a handle input, not a coordinate",
+        ),
+        (
+            "inputs = [\"z_hh\"]",
+            "inputs = [\"z_x\"]",
+            "unknown coordinate 'z_hh'",
+        ),
+    ] {
+        assert!(MODEL.contains(from), "{from}");
+        let e = model_err(&MODEL.replacen(from, to, 1));
+        assert!(e.to_string().contains(want), "{to}: {e}");
+        assert!(e.line.is_some(), "{to}: {e}");
+    }
+}
