@@ -9,10 +9,25 @@
 //! frequency-domain transmissibility to ≤ 0.2 % in magnitude and phase over 6.3–1250 Hz at
 //! sample rates from 10 kHz up, without latency.
 //!
-//! Plan once, then stream (rustfft style): [`Simulator::new`] does all the linear algebra;
+//! Plan once, then stream (rustfft style): [`Simulator::new`] does all the linear algebra into an
+//! immutable, shareable [`SimulatorPlan`] (with the instruction set, an [`Isa`], chosen once);
 //! [`Simulator::process`] consumes blocks of any length, allocates nothing, keeps only the state,
 //! and returns results that do not depend on how the stream was cut into blocks.
-//! [`MultiSimulator`] runs several models (bare and gloves) from one pass over the input.
+//! [`MultiSimulator`] runs several models (bare and gloves) from one pass over the input. A
+//! [`Planner`] caches plans by content, so that many streams of one model plan it once:
+//!
+//! ```
+//! use havsim_model::Model;
+//! use havsim_sim::Planner;
+//! let planner = Planner::new();
+//! let (bare, air) = (Model::for_glove("bare").unwrap(), Model::for_glove("air-bladder").unwrap());
+//! let spec = [(&bare, bare.default_sites()), (&air, air.default_sites())];
+//! let mut first = planner.multi_simulator(&spec, 10_000.0).unwrap();
+//! let second = planner.multi_simulator(&spec, 10_000.0).unwrap(); // no planning: shared
+//! assert!(std::sync::Arc::ptr_eq(first.plan(), second.plan()));
+//! let mut out = vec![0.0; first.outputs().len() * 64];
+//! first.process(&[0.5; 64], &mut out);
+//! ```
 //!
 //! ```
 //! use havsim_model::{Model, Site};
