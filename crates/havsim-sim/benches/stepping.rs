@@ -2,6 +2,9 @@
 //! `cargo bench -p havsim-sim --bench stepping`
 //! Throughput is reported in model-samples ("glove-samples"): input samples × models.
 
+// criterion_group! defines an undocumented public function.
+#![allow(missing_docs)]
+
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use havsim_model::{Model, Site};
 use havsim_sim::{Integrator, MultiSimulator, Simulator};
@@ -43,8 +46,8 @@ fn multi(c: &mut Criterion) {
         .map(|g| Model::for_glove(g).unwrap())
         .collect();
     // Four sites per model, as the replay job weights them (bare: its three).
-    let four = [Site::Fingers, Site::Palm, Site::Forearm, Site::GlovePalm];
-    let three = [Site::Fingers, Site::Palm, Site::Forearm];
+    let four = [Site::FINGERS, Site::PALM, Site::FOREARM, Site::GLOVE_PALM];
+    let three = [Site::FINGERS, Site::PALM, Site::FOREARM];
     let spec: Vec<(&Model, &[Site])> = vec![
         (&models[0], &three[..]),
         (&models[1], &four[..]),

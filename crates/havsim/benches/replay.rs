@@ -2,6 +2,9 @@
 //! sites each. Baselines in the same run: the dense exact kernel, and one thread instead of the
 //! two-stage pipeline; and the planning a replay pays once. `cargo bench -p havsim --bench replay`.
 
+// criterion_group! defines an undocumented public function.
+#![allow(missing_docs)]
+
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use havsim::models::load_models;
 use havsim::replay::{ReplayOptions, replay};
@@ -67,9 +70,9 @@ fn bench(c: &mut Criterion) {
         "MultiSimulator::new, bare + 2 gloves, 3 sites, 10 kHz",
         |b| {
             let sites = [
-                havsim_model::Site::Fingers,
-                havsim_model::Site::Palm,
-                havsim_model::Site::Forearm,
+                havsim_model::Site::FINGERS,
+                havsim_model::Site::PALM,
+                havsim_model::Site::FOREARM,
             ];
             let spec: Vec<(&havsim_model::Model, &[havsim_model::Site])> =
                 models.iter().map(|m| (m, &sites[..])).collect();

@@ -4,7 +4,6 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
-use havsim::model::Site;
 use havsim::replay::{ReplayOptions, replay};
 use havsim::report::replay::{band_table, render, spectra_plot};
 
@@ -62,7 +61,10 @@ pub fn run(a: Args) -> Result<ExitCode> {
         havsim::signal::write::check_writable(p)?;
     }
     let models = a.models.load()?;
-    let sites = parse_sites(&a.sites, &[Site::Fingers, Site::Palm, Site::Forearm])?;
+    let sites = parse_sites(
+        &a.sites,
+        models.first().map_or(&[][..], |m| m.default_sites()),
+    )?;
     let mut src = havsim::signal::open(&a.signal, &a.read.read_options()?)?;
     let opts = ReplayOptions {
         sites,

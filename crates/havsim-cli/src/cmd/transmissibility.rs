@@ -4,7 +4,6 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Result, bail};
-use havsim::model::Site;
 use havsim::report::response::{fig4_svg, render};
 use havsim::response::{default_sweep, log_sweep, transmissibility};
 
@@ -68,7 +67,10 @@ pub fn run(a: Args) -> Result<ExitCode> {
         havsim::signal::write::check_writable(p)?;
     }
     let models = a.models.load()?;
-    let sites = parse_sites(&a.sites, &[Site::Fingers, Site::Palm, Site::Forearm])?;
+    let sites = parse_sites(
+        &a.sites,
+        models.first().map_or(&[][..], |m| m.default_sites()),
+    )?;
     let explicit = !a.freq.is_empty();
     let freqs = if explicit {
         parse_freqs(&a.freq)?

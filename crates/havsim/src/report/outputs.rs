@@ -185,11 +185,6 @@ impl BatchOutput for DayCsv {
     }
 }
 
-/// The sites the transmissibility figure shows.
-fn figure_sites() -> [Site; 3] {
-    [Site::Fingers, Site::Palm, Site::Forearm]
-}
-
 /// `transmissibility.svg`: the seed paper's Fig. 4 for the scenario's gloves.
 pub struct TransmissibilityPlot;
 impl BatchOutput for TransmissibilityPlot {
@@ -197,7 +192,11 @@ impl BatchOutput for TransmissibilityPlot {
         "transmissibility.svg"
     }
     fn write(&self, r: &BatchReport, files: &mut OutputFiles) -> Result<(), ReportError> {
-        let sites = figure_sites();
+        let sites: Vec<Site> = r
+            .models
+            .first()
+            .map(|m| m.default_sites().to_vec())
+            .unwrap_or_default();
         let pts = transmissibility(r.models, &sites, &default_sweep());
         files.put(
             "transmissibility.svg",
