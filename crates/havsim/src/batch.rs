@@ -2,6 +2,7 @@
 //! glove and site the weighted vibration, its change against bare and its A(8); per glove the
 //! day's A(8) at each site; per tool the gloves ranked.
 
+use havsim_iso::exposure::DailyExposure;
 use havsim_model::Model;
 use havsim_signal::SignalSource;
 use havsim_signal::synth::Synth;
@@ -9,7 +10,10 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::JobError;
-use crate::replay::{ReplayOptions, ReplayResult, SignalSummary, SiteResult, replay};
+use crate::identity::{Place, Subject, change_vs_bare_pct};
+use crate::replay::{
+    ReplayOptions, ReplayResult, SignalSummary, SiteResult, attach_changes, replay,
+};
 use crate::scenario::{Scenario, Tool, ToolSource};
 
 /// Most worker threads `run_batch` starts.
@@ -37,10 +41,10 @@ pub struct ToolResult {
 pub struct BatchRow {
     /// Tool name.
     pub tool: String,
-    /// Glove.
-    pub glove: String,
-    /// Site (`handle` or a body site).
-    pub site: String,
+    /// Bare hand or glove.
+    pub glove: Subject,
+    /// The handle or a body site.
+    pub site: Place,
     /// W_h-weighted r.m.s., m/s².
     pub a_w_rms: f64,
     /// Change against bare, % (negative: the glove helps).
@@ -56,9 +60,9 @@ pub struct BatchRow {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Ranking {
     /// Site.
-    pub site: String,
-    /// Glove names, best (lowest a_w) first.
-    pub gloves: Vec<String>,
+    pub site: Place,
+    /// Bare hand and gloves, best (lowest a_w) first.
+    pub gloves: Vec<Subject>,
     /// Their a_w, m/s².
     pub a_w_rms: Vec<f64>,
 }
@@ -66,10 +70,10 @@ pub struct Ranking {
 /// The day's A(8) at one site for one glove over all tools that succeeded.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct DayRow {
-    /// Glove.
-    pub glove: String,
-    /// Site.
-    pub site: String,
+    /// Bare hand or glove.
+    pub glove: Subject,
+    /// The handle or a body site.
+    pub site: Place,
     /// √(Σ A_i(8)²), m/s² (handle: compliance; sites: model estimate).
     pub a8: f64,
     /// Change against bare, % (only when both days are complete).
@@ -86,8 +90,8 @@ pub struct DayRow {
 pub struct ToolFailure {
     /// Tool name.
     pub tool: String,
-    /// Glove, when the failure was one glove's.
-    pub glove: Option<String>,
+    /// Bare hand or glove, when the failure was one model's.
+    pub glove: Option<Subject>,
     /// What went wrong.
     pub error: String,
 }
@@ -165,16 +169,19 @@ pub fn run_batch(
     if let Some(j) = jobs
         && !(1..=MAX_JOBS).contains(&j)
     {
-        return Err(JobError::Invalid(format!(
-            "--jobs must be from 1 to {MAX_JOBS}, not {j}"
-        )));
+        return Err(JobError::Jobs {
+            jobs: j,
+            max: MAX_JOBS,
+        });
     }
     // no more threads than runs
     let jobs = jobs.map(|j| j.min((scenario.tools.len() * models.len()).max(1)));
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.unwrap_or(0))
         .build()
-        .map_err(|e| JobError::Invalid(format!("cannot start the worker threads: {e}")))?;
+        .map_err(|e| JobError::ThreadPool {
+            reason: e.to_string(),
+        })?;
     Ok(pool.install(|| run_on_current_pool(scenario, models, progress)))
 }
 
@@ -260,122 +267,13 @@ fn assemble(
         for (m, e) in errors {
             failures.push(ToolFailure {
                 tool: tool.name.clone(),
-                glove: Some(models[m].name.clone()),
+                glove: Some(Subject::of(&models[m])),
                 error: e,
             });
         }
-        replays.sort_by_key(|(m, _)| *m);
-        let mut signal = replays[0].1.signal.clone();
-        // every glove's simulation warnings (their accuracy differs), each once
-        for (_, r) in &replays[1..] {
-            for w in &r.signal.warnings {
-                if !signal.warnings.contains(w) {
-                    signal.warnings.push(w.clone());
-                }
-            }
-        }
-        let bare: Vec<SiteResult> = replays
-            .iter()
-            .flat_map(|(_, r)| r.results.iter())
-            .filter(|r| r.glove == "bare")
-            .cloned()
-            .collect();
-        let mut rows = Vec::new();
-        for (_, r) in &replays {
-            for row in &r.results {
-                let change = if row.glove == "bare" || row.site == "handle" {
-                    None
-                } else {
-                    bare.iter()
-                        .find(|b| b.site == row.site)
-                        .map(|b| 100.0 * (row.a_w_rms / b.a_w_rms - 1.0))
-                };
-                let mut detail = row.clone();
-                detail.change_vs_bare_pct = change;
-                rows.push(BatchRow {
-                    tool: tool.name.clone(),
-                    glove: row.glove.clone(),
-                    site: row.site.clone(),
-                    a_w_rms: row.a_w_rms,
-                    change_vs_bare_pct: change,
-                    a8: row.a8.unwrap_or(f64::NAN),
-                    detail,
-                });
-            }
-        }
-        let ranking = scenario
-            .sites
-            .iter()
-            .map(|s| {
-                let mut v: Vec<(&str, f64)> = rows
-                    .iter()
-                    // a non-finite a_w is never ranked (replay refuses it; belt and braces)
-                    .filter(|r| r.site == s.as_str() && r.a_w_rms.is_finite())
-                    .map(|r| (r.glove.as_str(), r.a_w_rms))
-                    .collect();
-                v.sort_by(|a, b| a.1.total_cmp(&b.1));
-                Ranking {
-                    site: s.to_string(),
-                    gloves: v.iter().map(|x| x.0.to_string()).collect(),
-                    a_w_rms: v.iter().map(|x| x.1).collect(),
-                }
-            })
-            .filter(|r| !r.gloves.is_empty())
-            .collect();
-        tools.push(ToolResult {
-            tool: tool.name.clone(),
-            duration_h: tool.duration_h,
-            handle_a8: havsim_iso::exposure::partial_exposure(signal.a_hv, tool.duration_h),
-            signal,
-            results: rows,
-            ranking,
-        });
+        tools.push(tool_result(scenario, tool, replays));
     }
-    let mut day = Vec::new();
-    let site_names: Vec<String> = std::iter::once("handle".to_string())
-        .chain(scenario.sites.iter().map(|s| s.to_string()))
-        .collect();
-    for m in models {
-        for site in &site_names {
-            let mut parts = Vec::new();
-            let mut missing = Vec::new();
-            for tool in &scenario.tools {
-                let found = tools.iter().find(|t| t.tool == tool.name).and_then(|t| {
-                    t.results
-                        .iter()
-                        .find(|r| r.glove == m.name && &r.site == site)
-                });
-                match found {
-                    Some(r) => parts.push(r.a8),
-                    None => missing.push(tool.name.clone()),
-                }
-            }
-            if parts.is_empty() {
-                continue;
-            }
-            day.push(DayRow {
-                glove: m.name.clone(),
-                site: site.clone(),
-                a8: parts.iter().map(|a| a * a).sum::<f64>().sqrt(),
-                change_vs_bare_pct: None,
-                complete: missing.is_empty(),
-                missing,
-            });
-        }
-    }
-    let bare_day: Vec<(String, f64, bool)> = day
-        .iter()
-        .filter(|d| d.glove == "bare")
-        .map(|d| (d.site.clone(), d.a8, d.complete))
-        .collect();
-    for d in &mut day {
-        if d.glove != "bare" && d.site != "handle" && d.complete {
-            d.change_vs_bare_pct = bare_day
-                .iter()
-                .find(|(s, _, complete)| *s == d.site && *complete)
-                .map(|(_, b, _)| 100.0 * (d.a8 / b - 1.0));
-        }
-    }
+    let day = day_rows(scenario, models, &tools);
     BatchResult {
         scenario: scenario.name.clone(),
         gloves: models.iter().map(|m| m.name.clone()).collect(),
@@ -395,10 +293,132 @@ fn assemble(
     }
 }
 
+/// One tool's rows (every model that ran, changes against bare attached) and rankings.
+fn tool_result(
+    scenario: &Scenario,
+    tool: &Tool,
+    mut replays: Vec<(usize, ReplayResult)>,
+) -> ToolResult {
+    replays.sort_by_key(|(m, _)| *m);
+    let mut signal = replays[0].1.signal.clone();
+    // every glove's simulation warnings (their accuracy differs), each once
+    for (_, r) in &replays[1..] {
+        for w in &r.signal.warnings {
+            if !signal.warnings.contains(w) {
+                signal.warnings.push(w.clone());
+            }
+        }
+    }
+    let mut details: Vec<SiteResult> = replays.into_iter().flat_map(|(_, r)| r.results).collect();
+    // each replay ran one model: the changes against bare span them
+    attach_changes(&mut details);
+    let rows: Vec<BatchRow> = details
+        .into_iter()
+        .map(|detail| BatchRow {
+            tool: tool.name.clone(),
+            glove: detail.glove.clone(),
+            site: detail.site,
+            a_w_rms: detail.a_w_rms,
+            change_vs_bare_pct: detail.change_vs_bare_pct,
+            a8: detail.a8.unwrap_or(f64::NAN),
+            detail,
+        })
+        .collect();
+    let ranking = scenario
+        .sites
+        .iter()
+        .map(|&s| {
+            let mut v: Vec<(&Subject, f64)> = rows
+                .iter()
+                // a non-finite a_w is never ranked (replay refuses it; belt and braces)
+                .filter(|r| r.site == Place::Site(s) && r.a_w_rms.is_finite())
+                .map(|r| (&r.glove, r.a_w_rms))
+                .collect();
+            v.sort_by(|a, b| a.1.total_cmp(&b.1));
+            Ranking {
+                site: Place::Site(s),
+                gloves: v.iter().map(|x| x.0.clone()).collect(),
+                a_w_rms: v.iter().map(|x| x.1).collect(),
+            }
+        })
+        .filter(|r| !r.gloves.is_empty())
+        .collect();
+    ToolResult {
+        tool: tool.name.clone(),
+        duration_h: tool.duration_h,
+        handle_a8: havsim_iso::exposure::partial_exposure(signal.a_hv, tool.duration_h),
+        signal,
+        results: rows,
+        ranking,
+    }
+}
+
+/// Per model and place, the day's A(8) over the tools that ran, and its change against bare
+/// when both days are complete.
+fn day_rows(scenario: &Scenario, models: &[Model], tools: &[ToolResult]) -> Vec<DayRow> {
+    let places: Vec<Place> = std::iter::once(Place::Handle)
+        .chain(scenario.sites.iter().map(|&s| Place::Site(s)))
+        .collect();
+    let mut day = Vec::new();
+    for m in models {
+        let subject = Subject::of(m);
+        for &place in &places {
+            // (a_hv at the handle or a_w at the site, daily hours) of each tool
+            let mut parts = Vec::new();
+            let mut missing = Vec::new();
+            for tool in &scenario.tools {
+                let found = tools.iter().find(|t| t.tool == tool.name).and_then(|t| {
+                    let r = t
+                        .results
+                        .iter()
+                        .find(|r| r.glove == subject && r.site == place)?;
+                    let a = match place {
+                        Place::Handle => t.signal.a_hv,
+                        Place::Site(_) => r.a_w_rms,
+                    };
+                    Some((a, t.duration_h))
+                });
+                match found {
+                    Some(p) => parts.push(p),
+                    None => missing.push(tool.name.clone()),
+                }
+            }
+            if parts.is_empty() {
+                continue;
+            }
+            day.push(DayRow {
+                glove: subject.clone(),
+                site: place,
+                // the ISO 5349-1 sum, as the exposure job computes it (the scenario's
+                // durations are checked, so it never refuses)
+                a8: DailyExposure::from_pairs(&parts).map_or(f64::NAN, |d| d.a8()),
+                change_vs_bare_pct: None,
+                complete: missing.is_empty(),
+                missing,
+            });
+        }
+    }
+    let bare_day: Vec<(Place, f64)> = day
+        .iter()
+        .filter(|d| d.glove.is_bare() && d.complete)
+        .map(|d| (d.site, d.a8))
+        .collect();
+    for d in &mut day {
+        if !d.glove.is_bare() && d.site != Place::Handle && d.complete {
+            d.change_vs_bare_pct = bare_day
+                .iter()
+                .find(|(s, _)| *s == d.site)
+                .map(|(_, b)| change_vs_bare_pct(d.a8, *b));
+        }
+    }
+    day
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::models::load_models;
+    use havsim_model::Site;
     use std::path::Path;
 
     const SCENARIO: &str = r#"
@@ -478,7 +498,7 @@ sample_rate_hz = 10000
         let day = r
             .day
             .iter()
-            .find(|d| d.glove == "bare" && d.site == "fingers")
+            .find(|d| d.glove == Subject::Bare && d.site == Place::Site(Site::Fingers))
             .unwrap();
         let parts: Vec<f64> = r
             .tools
@@ -486,7 +506,7 @@ sample_rate_hz = 10000
             .map(|t| {
                 t.results
                     .iter()
-                    .find(|x| x.glove == "bare" && x.site == "fingers")
+                    .find(|x| x.glove == Subject::Bare && x.site == Place::Site(Site::Fingers))
                     .unwrap()
                     .a8
             })

@@ -1,6 +1,42 @@
-//! Errors of havsim's jobs: each wraps the stage that failed, with its own clear message.
+//! Errors of havsim's jobs: each wraps the stage that failed, or says with its fields what is
+//! wrong, and [`JobError::hint`] names the setting to change. Messages never name a command-line
+//! flag: only the CLI maps a [`Hint`] to one.
 
 use thiserror::Error;
+
+/// The setting a user changes to fix an error; the CLI maps each to its flag.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Hint {
+    /// The seconds dropped at the start of every meter.
+    Settle,
+    /// The number of worker threads.
+    Jobs,
+    /// The gloves (or glove files) a job runs.
+    Glove,
+    /// A tool of the day (`NAME=VALUE@DURATION`).
+    Tool,
+    /// The lowest frequency of a sweep.
+    SweepStart,
+    /// The highest frequency of a sweep.
+    SweepEnd,
+    /// The number of points of a sweep.
+    SweepPoints,
+}
+
+impl Hint {
+    /// The setting, in words (for messages without a CLI).
+    pub fn setting(self) -> &'static str {
+        match self {
+            Hint::Settle => "the settling time",
+            Hint::Jobs => "the number of worker threads",
+            Hint::Glove => "the gloves",
+            Hint::Tool => "the tool",
+            Hint::SweepStart => "the lowest frequency",
+            Hint::SweepEnd => "the highest frequency",
+            Hint::SweepPoints => "the number of points",
+        }
+    }
+}
 
 /// Why a job failed.
 #[derive(Debug, Error)]
@@ -27,9 +63,183 @@ pub enum JobError {
         /// What is wrong and what to do.
         message: String,
     },
-    /// Anything else the user asked for that cannot be done.
-    #[error("{0}")]
-    Invalid(String),
+    /// The settling time is not a time.
+    #[error("the settling time must be a time >= 0 s, not {settle_s}")]
+    Settle {
+        /// The settling time given, s.
+        settle_s: f64,
+    },
+    /// More model × site rows than one run can simulate.
+    #[error(
+        "{rows} model x site rows in one replay; at most {max}: run fewer gloves or sites at a time"
+    )]
+    TooManyRows {
+        /// Rows asked for.
+        rows: usize,
+        /// The most one run takes.
+        max: usize,
+    },
+    /// The settling time drops the whole signal.
+    #[error(
+        "{signal}: nothing left to evaluate: the signal lasts {duration_s:.3} s and the settling time drops {settle_s} s"
+    )]
+    NothingToEvaluate {
+        /// The signal.
+        signal: String,
+        /// Its duration, s.
+        duration_s: f64,
+        /// The settling time, s.
+        settle_s: f64,
+    },
+    /// Too little is left after settling for any r.m.s.
+    #[error(
+        "{signal}: only {evaluated_s:.4} s left to evaluate{}, less than one period of W_h's lowest band (6.3 Hz, {min_s:.3} s): no meaningful r.m.s.; use a recording of at least {advised_s} s",
+        after_settling(*settle_s)
+    )]
+    TooShort {
+        /// The signal.
+        signal: String,
+        /// Seconds evaluated.
+        evaluated_s: f64,
+        /// The settling time, s.
+        settle_s: f64,
+        /// The shortest evaluated time that gives an r.m.s., s.
+        min_s: f64,
+        /// The shortest ISO 5349-2 advises, s.
+        advised_s: f64,
+    },
+    /// The job would take far too long.
+    #[error(
+        "{signal}: {frames:.3e} frames x {states} model states = {work:.2e} state updates, more than the {max:.0e} one run may take (~25 min of one core); shorten the signal or run fewer gloves"
+    )]
+    TooMuchWork {
+        /// The signal.
+        signal: String,
+        /// Frames, the pre-roll included.
+        frames: f64,
+        /// Model states in all.
+        states: usize,
+        /// Their product.
+        work: f64,
+        /// The most one run may take.
+        max: f64,
+    },
+    /// A result is not a finite number.
+    #[error(
+        "{whose} gives {what} = {value}, not a finite number: no result is reported; check the signal's scale and the model's parameters (docs/limits.md)"
+    )]
+    NotFinite {
+        /// `the handle signal` or `the MODEL model at the SITE`.
+        whose: String,
+        /// The metric (`a_w`, `MTVV`, ...).
+        what: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// A worker thread of the job panicked.
+    #[error("the {0} thread failed")]
+    ThreadFailed(&'static str),
+    /// The number of worker threads is out of range.
+    #[error("the number of worker threads must be from 1 to {max}, not {jobs}")]
+    Jobs {
+        /// Asked for.
+        jobs: usize,
+        /// The most.
+        max: usize,
+    },
+    /// The worker threads could not be started.
+    #[error("cannot start the worker threads: {reason}")]
+    ThreadPool {
+        /// The cause.
+        reason: String,
+    },
+    /// The glove test was given no glove.
+    #[error(
+        "the glove test needs a glove: air-bladder, gel-filled or a glove file (bare has no glove surface)"
+    )]
+    NeedsGlove,
+    /// A model lacks a site the job needs.
+    #[error("{model}: no site {site}")]
+    NoSite {
+        /// The model.
+        model: String,
+        /// The site.
+        site: havsim_model::Site,
+    },
+    /// The simulated glove test gave no number.
+    #[error(
+        "{glove}: the simulated glove test gives TR_M = {tr_m}, TR_H = {tr_h} at the {place}, not finite numbers; check the glove's parameters"
+    )]
+    GloveTestNotFinite {
+        /// The glove.
+        glove: String,
+        /// `palm` or `fingers`.
+        place: &'static str,
+        /// TR over the M spectrum.
+        tr_m: f64,
+        /// TR over the H spectrum.
+        tr_h: f64,
+    },
+    /// A tool of the day is not written `NAME=VALUE@DURATION`.
+    #[error(
+        "tool '{spec}': {why}; write NAME=VALUE@DURATION or NAME=VALUE:UNITS@DURATION, e.g. grinder=4.2@2h (a_hv in m/s²), logger=day.csv:g@2h or drill=drill.wav@45m"
+    )]
+    ToolForm {
+        /// The tool as given.
+        spec: String,
+        /// What is wrong.
+        why: String,
+    },
+    /// A tool's duration is not one.
+    #[error("tool '{spec}': {source}")]
+    ToolDuration {
+        /// The tool as given.
+        spec: String,
+        /// Why.
+        source: havsim_iso::IsoError,
+    },
+    /// A tool's magnitude gives no exposure.
+    #[error("tool '{tool}': a_hv {a_hv} m/s² {why}")]
+    ToolMagnitude {
+        /// The tool's name.
+        tool: String,
+        /// Its a_hv, m/s², as written in messages.
+        a_hv: String,
+        /// What is wrong with it and what to do.
+        why: &'static str,
+    },
+    /// Two tools share a name.
+    #[error("two tools are named '{tool}'; name each tool once")]
+    DuplicateTool {
+        /// The name.
+        tool: String,
+    },
+    /// A day with no tools.
+    #[error("no tools: give at least one tool as NAME=VALUE@DURATION")]
+    NoTools,
+    /// A batch in which no tool could be evaluated.
+    #[error("no tool of the scenario could be evaluated, so there is no daily exposure")]
+    NoToolEvaluated,
+    /// A sweep's lowest frequency is not a frequency.
+    #[error("the sweep's lowest frequency must be > 0 Hz, not {fmin_hz}")]
+    SweepStart {
+        /// Given, Hz.
+        fmin_hz: f64,
+    },
+    /// A sweep's highest frequency is not above its lowest.
+    #[error("the sweep's highest frequency ({fmax_hz} Hz) must be above its lowest ({fmin_hz} Hz)")]
+    SweepRange {
+        /// Lowest, Hz.
+        fmin_hz: f64,
+        /// Highest, Hz.
+        fmax_hz: f64,
+    },
+    /// A sweep's number of points is out of range.
+    #[error("a sweep has from 2 to 100000 points, not {points}")]
+    SweepPoints {
+        /// Given.
+        points: usize,
+    },
     /// Writing a result failed.
     #[error("cannot write {path}: {source}")]
     Io {
@@ -38,4 +248,34 @@ pub enum JobError {
         /// The cause.
         source: std::io::Error,
     },
+}
+
+fn after_settling(settle_s: f64) -> String {
+    if settle_s > 0.0 {
+        format!(" (after settling {settle_s} s)")
+    } else {
+        String::new()
+    }
+}
+
+impl JobError {
+    /// The setting to change, when one is the fix. Errors of the stage crates have none here.
+    // TODO(arch): delegate to SignalError::hint once havsim-signal has it.
+    pub fn hint(&self) -> Option<Hint> {
+        match self {
+            JobError::Settle { .. } | JobError::NothingToEvaluate { .. } => Some(Hint::Settle),
+            JobError::TooShort { settle_s, .. } if *settle_s > 0.0 => Some(Hint::Settle),
+            JobError::TooManyRows { .. } | JobError::NeedsGlove => Some(Hint::Glove),
+            JobError::Jobs { .. } => Some(Hint::Jobs),
+            JobError::ToolForm { .. }
+            | JobError::ToolDuration { .. }
+            | JobError::ToolMagnitude { .. }
+            | JobError::DuplicateTool { .. }
+            | JobError::NoTools => Some(Hint::Tool),
+            JobError::SweepStart { .. } => Some(Hint::SweepStart),
+            JobError::SweepRange { .. } => Some(Hint::SweepEnd),
+            JobError::SweepPoints { .. } => Some(Hint::SweepPoints),
+            _ => None,
+        }
+    }
 }

@@ -40,10 +40,9 @@ impl ToolSpec {
     /// Parses `NAME=VALUE[:UNITS]@DURATION` (e.g. `grinder=4.2@2h`, `drill=drill.wav@1h30m`,
     /// `logger=day.csv:g@2h`, `sander=0.7:g@30m`).
     pub fn parse(arg: &str) -> Result<ToolSpec, JobError> {
-        let bad = |why: &str| {
-            JobError::Invalid(format!(
-                "--tool '{arg}': {why}; write NAME=VALUE@DURATION or NAME=VALUE:UNITS@DURATION, e.g. grinder=4.2@2h (a_hv in m/s²), logger=day.csv:g@2h or drill=drill.wav@45m"
-            ))
+        let bad = |why: &str| JobError::ToolForm {
+            spec: arg.to_string(),
+            why: why.to_string(),
         };
         let (name, rest) = arg.split_once('=').ok_or_else(|| bad("no '='"))?;
         let (value, duration) = rest
@@ -53,8 +52,11 @@ impl ToolSpec {
         if name.is_empty() {
             return Err(bad("the name is empty"));
         }
-        let duration_h = iso::parse_duration_h(duration.trim())
-            .map_err(|e| JobError::Invalid(format!("--tool '{arg}': {e}")))?;
+        let duration_h =
+            iso::parse_duration_h(duration.trim()).map_err(|source| JobError::ToolDuration {
+                spec: arg.to_string(),
+                source,
+            })?;
         // `:UNITS` only when what follows the last colon is a unit (a path may hold colons)
         let (value, units) = match value.rsplit_once(':') {
             Some((v, u)) if !v.trim().is_empty() => match u.parse::<Units>() {
@@ -275,34 +277,31 @@ fn assess(tools: Vec<Evaluated>, missing: Vec<String>) -> Result<ExposureReport,
     let mut warnings = Vec::new();
     for t in tools {
         if reports.iter().any(|r: &ToolReport| r.name == t.name) {
-            return Err(JobError::Invalid(format!(
-                "two tools are named '{}'; name each tool once",
-                t.name
-            )));
+            return Err(JobError::DuplicateTool { tool: t.name });
         }
         let a_hv = t.a_hv;
         if a_hv.is_nan() || a_hv <= 0.0 {
-            return Err(JobError::Invalid(format!(
-                "tool '{}': a_hv is {} m/s²; a tool's magnitude must be > 0",
-                t.name,
-                num(a_hv)
-            )));
+            return Err(JobError::ToolMagnitude {
+                tool: t.name,
+                a_hv: num(a_hv),
+                why: "is not > 0; a tool's magnitude must be > 0",
+            });
         }
         let tool = ToolExposure::new(t.name.clone(), a_hv, t.duration_h)?;
         // times to the EAV and ELV are 8 h·(limit/a_hv)²: JSON has no infinity
         if !iso::time_to_eav_h(a_hv).is_finite() {
-            return Err(JobError::Invalid(format!(
-                "tool '{}': a_hv {} m/s² is too small to give an exposure; check the value and its units",
-                t.name,
-                num(a_hv)
-            )));
+            return Err(JobError::ToolMagnitude {
+                tool: t.name,
+                a_hv: num(a_hv),
+                why: "is too small to give an exposure; check the value and its units",
+            });
         }
         if !tool.points().is_finite() {
-            return Err(JobError::Invalid(format!(
-                "tool '{}': a_hv {} m/s² is too large to give an exposure; check the value and its units",
-                t.name,
-                num(a_hv)
-            )));
+            return Err(JobError::ToolMagnitude {
+                tool: t.name,
+                a_hv: num(a_hv),
+                why: "is too large to give an exposure; check the value and its units",
+            });
         }
         warnings.extend(plausibility_warning(
             &format!("tool '{}'", t.name),
@@ -377,9 +376,7 @@ pub fn daily_exposure(
     settle_s: f64,
 ) -> Result<ExposureReport, JobError> {
     if tools.is_empty() {
-        return Err(JobError::Invalid(
-            "no tools: give at least one --tool NAME=VALUE@DURATION".into(),
-        ));
+        return Err(JobError::NoTools);
     }
     let mut evaluated = Vec::with_capacity(tools.len());
     for t in tools {
@@ -423,9 +420,7 @@ pub fn batch_exposure(scenario: &Scenario, r: &BatchResult) -> Result<ExposureRe
         }
     }
     if evaluated.is_empty() {
-        return Err(JobError::Invalid(
-            "no tool of the scenario could be evaluated, so there is no daily exposure".into(),
-        ));
+        return Err(JobError::NoToolEvaluated);
     }
     assess(evaluated, missing)
 }

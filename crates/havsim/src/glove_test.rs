@@ -17,6 +17,7 @@ use havsim_sim::Integrator;
 use serde::Serialize;
 
 use crate::JobError;
+use crate::identity::{Place, Subject};
 use crate::replay::{ReplayOptions, replay};
 
 /// What every glove-test output says.
@@ -47,7 +48,7 @@ fn gloved(models: &[Model]) -> Result<Vec<&Model>, JobError> {
         .filter(|m| m.coordinate_of(Site::GlovePalm).is_some())
         .collect();
     if g.is_empty() {
-        return Err(JobError::Invalid("the glove test needs a glove: give --glove air-bladder, --glove gel-filled or a glove file (bare has no glove surface)".into()));
+        return Err(JobError::NeedsGlove);
     }
     Ok(g)
 }
@@ -59,9 +60,10 @@ pub fn glove_test(models: &[Model]) -> Result<Vec<GloveTestResult>, JobError> {
     for m in gloved(models)? {
         let responses: Vec<_> = grid.iter().map(|&f| m.frequency_response(f)).collect();
         for (site, label) in SITES {
-            let i = m
-                .coordinate_of(site)
-                .ok_or_else(|| JobError::Invalid(format!("{}: no site {site}", m.name)))?;
+            let i = m.coordinate_of(site).ok_or_else(|| JobError::NoSite {
+                model: m.name.clone(),
+                site,
+            })?;
             let mag: Vec<f64> = responses
                 .iter()
                 .map(|q| q.as_ref().map_or(f64::NAN, |q| q[i].norm()))
@@ -127,22 +129,25 @@ pub fn glove_test_simulated(
     let method = format!("simulation, {duration_s} s of each spectrum at {sample_rate_hz} Hz");
     let mut out = Vec::new();
     for m in &gloved {
+        let subject = Subject::of(m);
         for (site, label) in SITES {
             let find = |s: TestSpectrum| {
                 tr.iter()
                     .find(|(sp, _)| *sp == s)
                     .and_then(|(_, rows)| {
                         rows.iter()
-                            .find(|r| r.glove == m.name && r.site == site.as_str())
+                            .find(|r| r.glove == subject && r.site == Place::Site(site))
                     })
                     .map_or(f64::NAN, |r| r.transmissibility)
             };
             let (tr_m, tr_h) = (find(TestSpectrum::M), find(TestSpectrum::H));
             if !(tr_m.is_finite() && tr_h.is_finite()) {
-                return Err(JobError::Invalid(format!(
-                    "{}: the simulated glove test gives TR_M = {tr_m}, TR_H = {tr_h} at the {label}, not finite numbers; check the glove's parameters",
-                    m.name
-                )));
+                return Err(JobError::GloveTestNotFinite {
+                    glove: m.name.clone(),
+                    place: label,
+                    tr_m,
+                    tr_h,
+                });
             }
             out.push(GloveTestResult {
                 glove: m.name.clone(),

@@ -6,6 +6,9 @@
 //! results. The binary (`havsim-cli`) only parses arguments and formats these results.
 //!
 //! - [`models`]: which models a job runs (bare and gloves, from built-ins or files).
+//! - [`identity`]: who and where a result is about ([`Subject`], [`Place`]).
+//! - [`pipeline`]: the one time-domain pipeline (source → checks → pre-roll → engine → sinks)
+//!   under replay, simulate, batch and the simulated glove test.
 //! - [`response`]: transmissibility sweeps in the frequency domain.
 //! - [`replay`]: a signal through every model, ISO 5349 metrics at the handle and each site.
 //! - [`exposure`]: a working day's A(8), HSE points, time to the action and limit values.
@@ -17,10 +20,13 @@ pub mod batch;
 mod error;
 pub mod exposure;
 pub mod glove_test;
+pub mod identity;
 pub mod models;
+pub mod pipeline;
 pub mod replay;
 pub mod response;
 pub mod scenario;
 pub mod simulate;
 
-pub use error::JobError;
+pub use error::{Hint, JobError};
+pub use identity::{A8From, Place, Subject};

@@ -1,36 +1,24 @@
 //! Replay: one pass over a signal drives every model (bare and gloves), and W_h meters at the
 //! handle and at each body site accumulate the ISO 5349 metrics.
 //!
-//! Per block of frames: the drive axis (z_h) feeds each model's discretised simulator; the
-//! simulator writes the site accelerations, one contiguous slice per site; a SIMD bank of W_h
-//! meters ([`MeterBank`]) weights and accumulates the handle and every site. Nothing grows with
-//! the signal's length. With `parallel`, reading and simulating run on one core while the
-//! metering of the previous block runs on another.
+//! The job is the [`crate::pipeline`] with a sink of meters: per block, the drive axis (z_h)
+//! feeds each model's discretised simulator, and a SIMD bank of W_h meters ([`MeterBank`])
+//! weights and accumulates the handle and every site. Nothing grows with the signal's length.
+//! With `parallel`, reading and simulating run on one core while the metering of the previous
+//! block runs on another.
 
 use havsim_iso::metrics::{MeterBank, SiteMeter, SiteMetrics};
 use havsim_model::{Model, Site};
-use havsim_signal::SignalSource;
-use havsim_sim::{Integrator, MultiSimulator, Simulator};
+use havsim_signal::{SignalInfo, SignalReport, SignalSource};
+use havsim_sim::{Integrator, MultiSimulator};
 use serde::Serialize;
 
 use crate::JobError;
-
-/// Seconds of pre-roll (the first frame held constant) before a recording with a DC offset:
-/// the slowest decay of model and filters is ~0.07 s, so after 1 s what is left of the
-/// start-up step is below 1e-6 of it.
-pub const PREROLL_S: f64 = 1.0;
-
-/// Most pre-roll frames, whatever the sample rate (1 s at 1 MHz): a tiny file declaring 1 GHz
-/// would otherwise pre-roll 10⁹ frames.
-pub const MAX_PREROLL_FRAMES: usize = 1 << 20;
-
-/// Most work one replay may take, in state updates (frames × total model states, the pre-roll
-/// included): 10¹² is ~25 min of one core; an 8-hour recording at 25.6 kHz through three gloved
-/// models is 1.2·10¹¹.
-pub const MAX_WORK: f64 = 1e12;
-
-/// Frames per block: large enough to amortise per-block work, small enough to stay in cache.
-pub const BLOCK_FRAMES: usize = 8192;
+use crate::identity::{A8From, Place, Subject, change_vs_bare_pct, default_sites};
+pub use crate::pipeline::{
+    BLOCK_FRAMES, MAX_PREROLL_FRAMES, MAX_ROWS, MAX_WORK, PREROLL_S, check_work,
+};
+use crate::pipeline::{Block, Pipeline, Rows, Setup, Sink, push_warning};
 
 /// What a replay computes.
 #[derive(Debug, Clone)]
@@ -62,7 +50,7 @@ pub struct PlanCache {
 }
 
 impl PlanCache {
-    fn get_or_plan(
+    pub(crate) fn get_or_plan(
         &self,
         spec: &[(&Model, &[Site])],
         fs: f64,
@@ -92,7 +80,7 @@ impl PlanCache {
 impl Default for ReplayOptions {
     fn default() -> Self {
         ReplayOptions {
-            sites: vec![Site::Fingers, Site::Palm, Site::Forearm],
+            sites: default_sites(None),
             settle_s: 0.0,
             integrator: Integrator::Exact,
             bands: false,
@@ -164,10 +152,10 @@ pub struct BandValue {
 /// The metrics at one site for one glove.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SiteResult {
-    /// `bare` or the glove's name.
-    pub glove: String,
-    /// `handle` or a body site.
-    pub site: String,
+    /// The bare hand or the glove (`bare` or the glove's name).
+    pub glove: Subject,
+    /// The handle or a body site.
+    pub site: Place,
     /// W_h-weighted r.m.s. a_w, m/s² (single z_h axis).
     pub a_w_rms: f64,
     /// Band-limited (W_h-bl) unweighted r.m.s., m/s².
@@ -185,7 +173,7 @@ pub struct SiteResult {
     pub a8: Option<f64>,
     /// What `a8` is computed from: `a_hv` at the handle (all axes, or the drive axis times the
     /// axis factor: the compliance value), `a_w` at a body site (its single z_h axis).
-    pub a8_from: &'static str,
+    pub a8_from: A8From,
     /// One-third-octave bands 6.3–1250 Hz, when asked for.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub bands: Vec<BandValue>,
@@ -209,150 +197,48 @@ pub struct ReplayResult {
 /// The statement every transmitted value carries.
 pub const MODEL_ESTIMATE_NOTE: &str = "Values at the fingers, palm and forearm are model estimates of transmitted vibration (single z_h axis); ISO 5349 gives no credit for gloves, and the A(8) for compliance is the handle's.";
 
-/// The discretised models of a replay: one fused kernel for exact stepping, or one simulator
-/// per model (the dense and Dopri5 references). Either writes the same planar rows.
-enum Engine {
-    Fused(MultiSimulator),
-    Each(Vec<(Simulator, usize)>),
-}
-
-impl Engine {
-    /// `Err` once a simulator failed (Dopri5 on an interval).
-    fn status(&self) -> Result<(), havsim_sim::SimError> {
-        match self {
-            Engine::Fused(_) => Ok(()),
-            Engine::Each(sims) => sims.iter().try_for_each(|(s, _)| s.status()),
-        }
-    }
-
-    fn process(&mut self, u: &[f64], y: &mut [f64]) {
-        match self {
-            Engine::Fused(m) => m.process(u, y),
-            Engine::Each(sims) => {
-                let mut at = 0;
-                for (sim, rows) in sims {
-                    let len = *rows * u.len();
-                    sim.process(u, &mut y[at..at + len]);
-                    at += len;
-                }
-            }
-        }
-    }
-}
-
-/// One block in flight between the two stages: the drive axis, the other two axes (when three
-/// are present) and the simulated site rows, all planar.
-struct Block {
-    n: usize,
-    u: Vec<f64>,
-    axes: Vec<f64>,
-    y: Vec<f64>,
-}
-
-/// Stage 1: read a block and simulate it. Returns false at the end of the signal.
-struct Producer<'a> {
-    source: &'a mut dyn SignalSource,
-    engine: Option<Engine>,
-    frames: Vec<f64>,
-    ch: usize,
-    drive: usize,
-    other_axes: Vec<usize>,
-    /// Frames of pre-roll still to send (see [`PREROLL_S`]).
-    preroll_left: usize,
-    /// Per channel, the value the pre-roll holds: the first frame, m/s².
-    start: Vec<f64>,
-    /// The first block, read ahead to learn the first frame, not yet sent.
-    stashed: Option<usize>,
-}
-
-impl Producer<'_> {
-    fn fill(&mut self, b: &mut Block) -> Result<bool, JobError> {
-        let ch = self.ch;
-        let n = if self.preroll_left > 0 {
-            let n = self.preroll_left.min(BLOCK_FRAMES);
-            self.preroll_left -= n;
-            b.u[..n].fill(self.start[self.drive]);
-            for (a, &c) in self.other_axes.iter().enumerate() {
-                b.axes[a * n..(a + 1) * n].fill(self.start[c]);
-            }
-            n
-        } else {
-            let n = match self.stashed.take() {
-                Some(n) => n,
-                None => self.source.read_frames(&mut self.frames)?,
-            };
-            if n == 0 {
-                b.n = 0;
-                return Ok(false);
-            }
-            for (k, v) in b.u[..n].iter_mut().enumerate() {
-                *v = self.frames[k * ch + self.drive];
-            }
-            for (a, &c) in self.other_axes.iter().enumerate() {
-                for (k, v) in b.axes[a * n..(a + 1) * n].iter_mut().enumerate() {
-                    *v = self.frames[k * ch + c];
-                }
-            }
-            n
-        };
-        b.n = n;
-        if let Some(engine) = &mut self.engine {
-            let rows = b.y.len() / BLOCK_FRAMES;
-            engine.process(&b.u[..n], &mut b.y[..rows * n]);
-        }
-        Ok(true)
-    }
-}
-
-/// Stage 2: W_h meters on the handle (channel 0) and every simulated row, one SIMD bank, and
-/// plain meters on the two other handle axes.
-struct Consumer {
+/// The meters of a replay: W_h on the handle (row 0) and every simulated row, one SIMD bank,
+/// and plain meters on the two other handle axes. They take the pre-roll too (it sets their
+/// filters' state) and drop it by time.
+struct Meters {
     bank: MeterBank,
     axis_meters: Vec<SiteMeter>,
 }
 
-impl Consumer {
-    fn take(&mut self, b: &Block) {
-        let n = b.n;
-        let rows = b.y.len() / BLOCK_FRAMES;
-        let mut inputs: [&[f64]; 64] = [&[]; 64];
-        inputs[0] = &b.u[..n];
-        for r in 0..rows {
-            inputs[1 + r] = &b.y[r * n..(r + 1) * n];
+impl Meters {
+    fn new(
+        rows: usize,
+        other_axes: usize,
+        fs: f64,
+        settle_s: f64,
+        bands: bool,
+    ) -> Result<Meters, JobError> {
+        Ok(Meters {
+            bank: MeterBank::new(1 + rows, fs, settle_s, bands)?,
+            axis_meters: (0..other_axes)
+                .map(|_| SiteMeter::without_bands(fs, settle_s))
+                .collect::<Result<Vec<_>, _>>()?,
+        })
+    }
+}
+
+impl Sink for Meters {
+    fn take(&mut self, b: &Block) -> Result<(), JobError> {
+        let mut inputs: [&[f64]; MAX_ROWS + 1] = [&[]; MAX_ROWS + 1];
+        inputs[0] = b.drive();
+        for r in 0..b.rows {
+            inputs[1 + r] = b.row(r);
         }
-        self.bank.process(&inputs[..1 + rows]);
+        self.bank.process(&inputs[..1 + b.rows]);
         for (a, m) in self.axis_meters.iter_mut().enumerate() {
-            m.process(&b.axes[a * n..(a + 1) * n]);
+            m.process(b.axis(a));
         }
+        Ok(())
     }
 }
 
-/// Most rows one replay can meter (models × sites); 63 is 21 gloves at three sites.
-pub const MAX_ROWS: usize = 63;
-
-fn meter(fs: f64, settle: f64, bands: bool) -> Result<SiteMeter, JobError> {
-    Ok(if bands {
-        SiteMeter::new(fs, settle)?
-    } else {
-        SiteMeter::without_bands(fs, settle)?
-    })
-}
-
-/// Replays `source` through every model. With no models, only the handle is evaluated.
-pub fn replay(
-    source: &mut dyn SignalSource,
-    models: &[Model],
-    opts: &ReplayOptions,
-) -> Result<ReplayResult, JobError> {
-    let info = source.info().clone();
-    let fs = info.sample_rate_hz;
-    let ch = info.channels();
-    if !(opts.settle_s.is_finite() && opts.settle_s >= 0.0) {
-        return Err(JobError::Invalid(format!(
-            "--settle must be a time >= 0 s, not {}",
-            opts.settle_s
-        )));
-    }
+/// The source's warnings, and one when an axis factor is given for a three-axis signal.
+fn source_warnings(info: &SignalInfo) -> Vec<String> {
     let mut warnings: Vec<String> = info.warnings.iter().map(|w| w.to_string()).collect();
     if info.axes.is_some() && info.axis_factor != 1.0 {
         warnings.push(format!(
@@ -360,223 +246,67 @@ pub fn replay(
             info.axis_factor
         ));
     }
-    let push_warning = |w: String, warnings: &mut Vec<String>| {
-        if !warnings.contains(&w) {
-            warnings.push(w);
-        }
-    };
+    warnings
+}
 
-    // (model index, site) of every simulated row, in output order.
-    for m in models {
-        for s in opts.sites.iter().filter(|s| m.coordinate_of(**s).is_none()) {
-            push_warning(
-                format!(
-                    "the {} model has no {s} site (glove surfaces exist only with a glove): skipped for it",
-                    m.name
-                ),
-                &mut warnings,
-            );
-        }
+/// Replays `source` through every model. With no models, only the handle is evaluated.
+///
+/// ```
+/// use havsim::replay::{ReplayOptions, replay};
+/// use havsim_signal::synth::{Profile, ProfileParams, Synth};
+///
+/// let mut params = ProfileParams::new(Profile::Grinder);
+/// params.duration_s = 1.0;
+/// let mut source = Synth::new(Profile::Grinder, params)?;
+/// let models = havsim::models::load_models(None, &["bare".into()])?;
+/// let r = replay(&mut source, &models, &ReplayOptions::default())?;
+/// assert_eq!(r.results[0].site, havsim::Place::Handle);
+/// assert!(r.results.iter().all(|x| x.a_w_rms > 0.0));
+/// # Ok::<(), havsim::JobError>(())
+/// ```
+pub fn replay(
+    source: &mut dyn SignalSource,
+    models: &[Model],
+    opts: &ReplayOptions,
+) -> Result<ReplayResult, JobError> {
+    if !(opts.settle_s.is_finite() && opts.settle_s >= 0.0) {
+        return Err(JobError::Settle {
+            settle_s: opts.settle_s,
+        });
     }
-    let plans: Vec<(usize, Vec<Site>)> = models
-        .iter()
-        .enumerate()
-        .map(|(i, m)| {
-            (
-                i,
-                opts.sites
-                    .iter()
-                    .copied()
-                    .filter(|s| m.coordinate_of(*s).is_some())
-                    .collect::<Vec<_>>(),
-            )
-        })
-        .filter(|(_, s)| !s.is_empty()) // e.g. the glove surfaces asked of the bare hand
-        .collect();
-    let rows: Vec<(usize, Site)> = plans
-        .iter()
-        .flat_map(|(i, s)| s.iter().map(move |&site| (*i, site)))
-        .collect();
-    if rows.len() > MAX_ROWS {
-        return Err(JobError::Invalid(format!(
-            "{} model x site rows in one replay; at most {MAX_ROWS}: run fewer gloves or sites at a time",
-            rows.len()
-        )));
-    }
-    let per_model =
-        |integrator: Integrator, warnings: &mut Vec<String>| -> Result<Engine, JobError> {
-            let mut sims = Vec::with_capacity(plans.len());
-            for (i, s) in &plans {
-                let sim = Simulator::new(&models[*i], s, fs, integrator)?;
-                for w in sim.warnings() {
-                    push_warning(w.clone(), warnings);
-                }
-                sims.push((sim, s.len()));
-            }
-            Ok(Engine::Each(sims))
-        };
-    let engine = if rows.is_empty() {
-        None
-    } else if opts.integrator == Integrator::Exact {
-        let spec: Vec<(&Model, &[Site])> = plans
-            .iter()
-            .map(|(i, s)| (&models[*i], s.as_slice()))
-            .collect();
-        let planned = match &opts.plans {
-            Some(cache) => cache.get_or_plan(&spec, fs),
-            None => MultiSimulator::new(&spec, fs),
-        };
-        match planned {
-            Ok(m) => {
-                for w in m.warnings() {
-                    push_warning(w.clone(), &mut warnings);
-                }
-                Some(Engine::Fused(m))
-            }
-            // A user's model whose state matrix has no usable modal form: the same exact step,
-            // dense; its accuracy was measured and passed like every plan's.
-            Err(havsim_sim::SimError::NoModalForm(name)) => {
-                push_warning(
-                    format!(
-                        "the {name} model has no usable modal form (defective or ill-conditioned eigenvectors); using the dense exact step (slower; its accuracy is checked as for every model)"
-                    ),
-                    &mut warnings,
-                );
-                Some(per_model(Integrator::ExactDense, &mut warnings)?)
-            }
-            Err(e) => return Err(e.into()),
-        }
+    let warnings = source_warnings(source.info());
+    let setup = Setup {
+        sites: &opts.sites,
+        integrator: opts.integrator,
+        plans: opts.plans.as_deref(),
+    };
+    let mut pipe = Pipeline::open(source, models, setup, warnings)?;
+    let fs = pipe.info.sample_rate_hz;
+    let meter_settle_s = opts.settle_s + pipe.preroll_s();
+    let mut meters = Meters::new(
+        pipe.rows.rows.len(),
+        pipe.other_axes.len(),
+        fs,
+        meter_settle_s,
+        opts.bands,
+    )?;
+    if opts.parallel {
+        meters = pipe.run_parallel(meters)?;
     } else {
-        Some(per_model(opts.integrator, &mut warnings)?)
-    };
-
-    let other_axes: Vec<usize> = info
-        .axes
-        .map(|a| {
-            a.iter()
-                .copied()
-                .filter(|&c| c != info.drive_channel)
-                .collect()
-        })
-        .unwrap_or_default();
-    // Read the first block ahead. A recording with a DC offset (the first block's mean above
-    // the DC-offset warning's threshold) would hit model and filters, which start from rest,
-    // with a step. Then they first run on the first frame held constant (the pre-roll), as
-    // scipy's lfilter_zi·x[0] does, and start in that steady state with no step at t = 0; the
-    // meters skip the pre-roll. Recordings without an offset start from rest, as before.
-    let mut frames = vec![0.0; BLOCK_FRAMES * ch];
-    let first_n = source.read_frames(&mut frames)?;
-    let offset = (0..ch).any(|c| {
-        let (mut sum, mut sum2) = (0.0, 0.0);
-        for k in 0..first_n {
-            let x = frames[k * ch + c];
-            sum += x;
-            sum2 += x * x;
-        }
-        let n = first_n.max(1) as f64;
-        let (mean, rms) = (sum / n, (sum2 / n).sqrt());
-        mean.abs() > havsim_signal::DC_OFFSET_MIN_MS2
-            && mean.abs() > havsim_signal::DC_OFFSET_FRACTION_OF_RMS * rms
-    });
-    let start: Vec<f64> = frames[..ch].to_vec();
-    let preroll = if first_n > 0 && offset {
-        (PREROLL_S * fs).round().min(MAX_PREROLL_FRAMES as f64) as usize
-    } else {
-        0
-    };
-    // Refuse absurd jobs up front, with the estimate (frames known for WAV and synthetic).
-    if let Some(frames) = info.frames {
-        let states: usize = plans.iter().map(|(i, _)| 2 * models[*i].dof()).sum();
-        check_work(&info.source, frames as f64 + preroll as f64, states)?;
+        pipe.run_serial(&mut meters)?;
     }
-    let meter_settle_s = opts.settle_s + preroll as f64 / fs;
-    let mut consumer = Consumer {
-        bank: MeterBank::new(1 + rows.len(), fs, meter_settle_s, opts.bands)?,
-        axis_meters: other_axes
-            .iter()
-            .map(|_| meter(fs, meter_settle_s, false))
-            .collect::<Result<Vec<_>, _>>()?,
-    };
-    let new_block = || Block {
-        n: 0,
-        u: vec![0.0; BLOCK_FRAMES],
-        axes: vec![0.0; BLOCK_FRAMES * other_axes.len()],
-        y: vec![0.0; BLOCK_FRAMES * rows.len()],
-    };
-    let mut producer = Producer {
-        source,
-        engine,
-        frames,
-        ch,
-        drive: info.drive_channel,
-        other_axes: other_axes.clone(),
-        preroll_left: preroll,
-        start,
-        stashed: Some(first_n),
-    };
-
-    let consumer = if opts.parallel {
-        // Two stages on two cores: reading and simulating block k+1 while block k is metered.
-        // Blocks circulate between the stages, so nothing is allocated per block.
-        std::thread::scope(|scope| -> Result<Consumer, JobError> {
-            let (full_tx, full_rx) = std::sync::mpsc::sync_channel::<Block>(2);
-            let (empty_tx, empty_rx) = std::sync::mpsc::sync_channel::<Block>(3);
-            for _ in 0..3 {
-                let _ = empty_tx.send(new_block());
-            }
-            let metering = scope.spawn(move || {
-                for b in full_rx {
-                    consumer.take(&b);
-                    if empty_tx.send(b).is_err() {
-                        break;
-                    }
-                }
-                consumer
-            });
-            let mut result = Ok(());
-            for mut b in empty_rx.iter() {
-                match producer.fill(&mut b) {
-                    Ok(true) => {
-                        if full_tx.send(b).is_err() {
-                            break;
-                        }
-                    }
-                    Ok(false) => break,
-                    Err(e) => {
-                        result = Err(e);
-                        break;
-                    }
-                }
-            }
-            drop(full_tx);
-            let consumer = metering
-                .join()
-                .map_err(|_| JobError::Invalid("the metering thread failed".into()))?;
-            result.map(|_| consumer)
-        })?
-    } else {
-        let mut b = new_block();
-        while producer.fill(&mut b)? {
-            consumer.take(&b);
-        }
-        consumer
-    };
-    let report = producer.source.finish();
-    for w in &report.warnings {
-        push_warning(w.to_string(), &mut warnings);
-    }
-    if let Some(engine) = &producer.engine {
-        engine.status()?;
-    }
-
-    let metrics = consumer.bank.finish();
+    let report = pipe.finish()?;
+    let metrics = meters.bank.finish();
     let handle = &metrics[0];
+    let info = &pipe.info;
     if handle.samples == 0 {
-        return Err(JobError::Invalid(format!(
-            "{}: nothing left to evaluate: the signal lasts {:.3} s and --settle drops {} s",
-            info.source, report.duration_s, opts.settle_s
-        )));
+        return Err(JobError::NothingToEvaluate {
+            signal: info.source.clone(),
+            duration_s: report.duration_s,
+            settle_s: opts.settle_s,
+        });
     }
+    let mut warnings = std::mem::take(&mut pipe.warnings);
     check_evaluated_duration(
         handle.samples as f64 / fs,
         &info.source,
@@ -594,50 +324,108 @@ pub fn replay(
             &mut warnings,
         );
     }
-    let drive_name = info
-        .channel_names
-        .get(info.drive_channel)
-        .cloned()
-        .unwrap_or_default();
-    let (axes, a_hv, axis_factor, method) = match info.axes {
-        Some(a) => {
-            let mut values = Vec::with_capacity(3);
-            let mut sum2 = 0.0_f64;
-            for &c in &a {
-                let a_hw = match other_axes.iter().position(|&o| o == c) {
-                    Some(i) => consumer.axis_meters[i].finish().a_w_rms,
-                    None => handle.a_w_rms,
-                };
-                sum2 += a_hw * a_hw;
-                values.push(AxisValue {
-                    channel: info.channel_names[c].clone(),
-                    a_hw,
-                });
-            }
-            (
-                Some(values),
-                sum2.sqrt(),
-                1.0,
-                "three axes: a_hv = sqrt(a_hwx^2 + a_hwy^2 + a_hwz^2)".to_string(),
-            )
-        }
-        None => (
-            None,
-            handle.a_w_rms * info.axis_factor,
-            info.axis_factor,
-            format!(
-                "one axis ({drive_name}): a_hv = {} x a_hw (ISO 5349-2 axis factor)",
-                info.axis_factor
-            ),
-        ),
+    let axis_a_w: Vec<f64> = meters
+        .axis_meters
+        .iter()
+        .map(|m| m.finish().a_w_rms)
+        .collect();
+    let handle_axes = HandleAxes {
+        info,
+        other_axes: &pipe.other_axes,
+        axis_a_w: &axis_a_w,
+        drive_a_w: handle.a_w_rms,
     };
-    let signal = SignalSummary {
+    let signal = summarize(&handle_axes, &report, opts.settle_s, warnings);
+    let results = site_results(
+        models,
+        &pipe.rows,
+        &metrics,
+        signal.a_hv,
+        silent,
+        opts.daily_hours,
+    );
+    check_finite(&results)?;
+    Ok(ReplayResult {
+        signal,
+        daily_hours: opts.daily_hours,
+        integrator: opts.integrator.to_string(),
+        results,
+        note: MODEL_ESTIMATE_NOTE.to_string(),
+    })
+}
+
+/// The handle's axes as metered: the drive axis's and the other axes' W_h-weighted r.m.s.
+struct HandleAxes<'a> {
+    info: &'a SignalInfo,
+    other_axes: &'a [usize],
+    axis_a_w: &'a [f64],
+    drive_a_w: f64,
+}
+
+impl HandleAxes<'_> {
+    /// The axes with their a_hw, a_hv, the axis factor used and how a_hv was obtained.
+    fn vibration_total_value(&self) -> (Option<Vec<AxisValue>>, f64, f64, String) {
+        let info = self.info;
+        match info.axes {
+            Some(a) => {
+                let mut values = Vec::with_capacity(3);
+                let mut sum2 = 0.0_f64;
+                for &c in &a {
+                    let a_hw = match self.other_axes.iter().position(|&o| o == c) {
+                        Some(i) => self.axis_a_w[i],
+                        None => self.drive_a_w,
+                    };
+                    sum2 += a_hw * a_hw;
+                    values.push(AxisValue {
+                        channel: info.channel_names[c].clone(),
+                        a_hw,
+                    });
+                }
+                (
+                    Some(values),
+                    sum2.sqrt(),
+                    1.0,
+                    "three axes: a_hv = sqrt(a_hwx^2 + a_hwy^2 + a_hwz^2)".to_string(),
+                )
+            }
+            None => (
+                None,
+                self.drive_a_w * info.axis_factor,
+                info.axis_factor,
+                format!(
+                    "one axis ({}): a_hv = {} x a_hw (ISO 5349-2 axis factor)",
+                    self.drive_name(),
+                    info.axis_factor
+                ),
+            ),
+        }
+    }
+
+    fn drive_name(&self) -> String {
+        self.info
+            .channel_names
+            .get(self.info.drive_channel)
+            .cloned()
+            .unwrap_or_default()
+    }
+}
+
+/// What the signal was, with the handle's values.
+fn summarize(
+    handle: &HandleAxes<'_>,
+    report: &SignalReport,
+    settle_s: f64,
+    warnings: Vec<String>,
+) -> SignalSummary {
+    let info = handle.info;
+    let (axes, a_hv, axis_factor, method) = handle.vibration_total_value();
+    SignalSummary {
         source: info.source.clone(),
-        sample_rate_hz: fs,
+        sample_rate_hz: info.sample_rate_hz,
         duration_s: report.duration_s,
-        settle_s: opts.settle_s,
-        drive_channel: drive_name,
-        a_hw_drive: handle.a_w_rms,
+        settle_s,
+        drive_channel: handle.drive_name(),
+        a_hw_drive: handle.drive_a_w,
         axes,
         a_hv,
         axis_factor,
@@ -647,51 +435,79 @@ pub fn replay(
         units_applied: info.units,
         notes: info.notes.clone(),
         warnings,
-    };
+    }
+}
 
-    let a8 = |a: f64| {
-        opts.daily_hours
-            .map(|h| havsim_iso::exposure::partial_exposure(a, h))
-    };
-    let bare = models.iter().position(|m| m.name == "bare");
-    let bare_at = |site: Site| {
-        rows.iter()
-            .position(|&(m, s)| Some(m) == bare && s == site)
-            .map(|r| metrics[1 + r].a_w_rms)
-    };
-    let mut results = Vec::new();
+/// Per simulated model the handle row, then its sites; a handle-only row with no model.
+fn site_results(
+    models: &[Model],
+    rows: &Rows,
+    metrics: &[SiteMetrics],
+    a_hv: f64,
+    silent: bool,
+    daily_hours: Option<f64>,
+) -> Vec<SiteResult> {
+    let a8 = |a: f64| daily_hours.map(|h| havsim_iso::exposure::partial_exposure(a, h));
+    let handle = &metrics[0];
     // a silent handle leaves ratios undefined (shown as "-"), not huge
     let reference = if silent { 0.0 } else { handle.a_w_rms };
-    if plans.is_empty() {
-        results.push(site_row("-", "handle", handle, reference, None, a8(a_hv)));
+    let mut results = Vec::new();
+    if rows.per_model.is_empty() {
+        results.push(site_row(
+            Subject::NoModel,
+            Place::Handle,
+            handle,
+            reference,
+            a8(a_hv),
+        ));
     }
-    for (i, _) in &plans {
-        let name = &models[*i].name;
-        results.push(site_row(name, "handle", handle, reference, None, a8(a_hv)));
-        for (r, &(m, site)) in rows.iter().enumerate() {
-            if m != *i {
-                continue;
+    for (i, _) in &rows.per_model {
+        let subject = Subject::of(&models[*i]);
+        results.push(site_row(
+            subject.clone(),
+            Place::Handle,
+            handle,
+            reference,
+            a8(a_hv),
+        ));
+        for (r, &(m, site)) in rows.rows.iter().enumerate() {
+            if m == *i {
+                let mm = &metrics[1 + r];
+                let place = Place::Site(site);
+                results.push(site_row(
+                    subject.clone(),
+                    place,
+                    mm,
+                    reference,
+                    a8(mm.a_w_rms),
+                ));
             }
-            let mm = &metrics[1 + r];
-            let change = bare_at(site).map(|b| 100.0 * (mm.a_w_rms / b - 1.0));
-            results.push(site_row(
-                name,
-                site.as_str(),
-                mm,
-                reference,
-                change.filter(|_| !silent),
-                a8(mm.a_w_rms),
-            ));
         }
     }
-    check_finite(&results)?;
-    Ok(ReplayResult {
-        signal,
-        daily_hours: opts.daily_hours,
-        integrator: opts.integrator.to_string(),
-        results,
-        note: MODEL_ESTIMATE_NOTE.to_string(),
-    })
+    if !silent {
+        attach_changes(&mut results);
+    }
+    results
+}
+
+/// Sets each glove's change of a_w against the bare hand at the same site, where `rows` hold
+/// the bare hand there (None at the handle, for the bare hand and where it lacks the site).
+/// The one place replay and batch compute it.
+pub(crate) fn attach_changes(rows: &mut [SiteResult]) {
+    let bare: Vec<(Place, f64)> = rows
+        .iter()
+        .filter(|r| r.glove.is_bare())
+        .map(|r| (r.site, r.a_w_rms))
+        .collect();
+    for r in rows.iter_mut() {
+        r.change_vs_bare_pct = match r.site {
+            Place::Site(_) if !r.glove.is_bare() => bare
+                .iter()
+                .find(|(p, _)| *p == r.site)
+                .map(|(_, b)| change_vs_bare_pct(r.a_w_rms, *b)),
+            _ => None,
+        };
+    }
 }
 
 /// Shortest evaluated time that gives an r.m.s. at all: one period of W_h's lowest
@@ -709,35 +525,28 @@ fn check_evaluated_duration(
     settle_s: f64,
     warnings: &mut Vec<String>,
 ) -> Result<(), JobError> {
-    let after = if settle_s > 0.0 {
-        format!(" (after --settle {settle_s} s)")
-    } else {
-        String::new()
-    };
     if evaluated_s < MIN_EVALUATED_S {
-        return Err(JobError::Invalid(format!(
-            "{source}: only {evaluated_s:.4} s left to evaluate{after}, less than one period of W_h's lowest band (6.3 Hz, {MIN_EVALUATED_S:.3} s): no meaningful r.m.s.; use a recording of at least {SHORT_EVALUATED_S} s"
-        )));
+        return Err(JobError::TooShort {
+            signal: source.to_string(),
+            evaluated_s,
+            settle_s,
+            min_s: MIN_EVALUATED_S,
+            advised_s: SHORT_EVALUATED_S,
+        });
     }
     if evaluated_s < SHORT_EVALUATED_S {
-        let w = format!(
-            "only {evaluated_s:.2} s evaluated{after}: the r.m.s. of a record this short is uncertain, most at low frequency; ISO 5349-2 advises samples of at least {SHORT_EVALUATED_S} s"
+        // TODO(arch): a warning type with a hint; today the text names the flag
+        let after = if settle_s > 0.0 {
+            format!(" (after --settle {settle_s} s)")
+        } else {
+            String::new()
+        };
+        push_warning(
+            format!(
+                "only {evaluated_s:.2} s evaluated{after}: the r.m.s. of a record this short is uncertain, most at low frequency; ISO 5349-2 advises samples of at least {SHORT_EVALUATED_S} s"
+            ),
+            warnings,
         );
-        if !warnings.contains(&w) {
-            warnings.push(w);
-        }
-    }
-    Ok(())
-}
-
-/// Refuses a job of `frames` through models with `states` states in all when it exceeds
-/// [`MAX_WORK`], with the estimate in the message.
-pub fn check_work(source: &str, frames: f64, states: usize) -> Result<(), JobError> {
-    let work = frames * (states.max(1) as f64);
-    if work.is_nan() || work > MAX_WORK {
-        return Err(JobError::Invalid(format!(
-            "{source}: {frames:.3e} frames x {states} model states = {work:.2e} state updates, more than the {MAX_WORK:.0e} one run may take (~25 min of one core); shorten the signal or run fewer gloves"
-        )));
     }
     Ok(())
 }
@@ -752,31 +561,27 @@ fn check_finite(results: &[SiteResult]) -> Result<(), JobError> {
             ("MTVV", r.mtvv),
             ("A(8)", r.a8.unwrap_or(0.0)),
         ];
-        if let Some((what, v)) = values.iter().find(|(_, v)| !v.is_finite()) {
-            let whose = if r.site == "handle" {
-                "the handle signal".to_string()
-            } else {
-                format!("the {} model at the {}", r.glove, r.site)
+        if let Some(&(what, value)) = values.iter().find(|(_, v)| !v.is_finite()) {
+            let whose = match r.site {
+                Place::Handle => "the handle signal".to_string(),
+                Place::Site(s) => format!("the {} model at the {s}", r.glove),
             };
-            return Err(JobError::Invalid(format!(
-                "{whose} gives {what} = {v}, not a finite number: no result is reported; check the signal's scale and the model's parameters (docs/limits.md)"
-            )));
+            return Err(JobError::NotFinite { whose, what, value });
         }
     }
     Ok(())
 }
 
 fn site_row(
-    glove: &str,
-    site: &str,
+    glove: Subject,
+    site: Place,
     m: &SiteMetrics,
     handle_a_w: f64,
-    change: Option<f64>,
     a8: Option<f64>,
 ) -> SiteResult {
     SiteResult {
-        glove: glove.to_string(),
-        site: site.to_string(),
+        glove,
+        site,
         a_w_rms: m.a_w_rms,
         a_bl_rms: m.a_bl_rms,
         mtvv: m.mtvv,
@@ -786,9 +591,9 @@ fn site_row(
         } else {
             f64::NAN
         },
-        change_vs_bare_pct: if glove == "bare" { None } else { change },
+        change_vs_bare_pct: None,
         a8,
-        a8_from: if site == "handle" { "a_hv" } else { "a_w" },
+        a8_from: A8From::at(site),
         bands: m
             .bands
             .iter()
@@ -862,7 +667,7 @@ mod tests {
                 let row = r
                     .results
                     .iter()
-                    .find(|x| x.glove == m.name && x.site == site.as_str())
+                    .find(|x| x.glove == Subject::of(m) && x.site == Place::Site(site))
                     .unwrap();
                 assert!(
                     (row.a_w_rms / want - 1.0).abs() < 0.005,
@@ -893,13 +698,16 @@ mod tests {
         let bare_f = r
             .results
             .iter()
-            .find(|x| x.glove == "bare" && x.site == "fingers")
+            .find(|x| x.glove == Subject::Bare && x.site == Place::Site(Site::Fingers))
             .unwrap()
             .a_w_rms;
         let air = r
             .results
             .iter()
-            .find(|x| x.glove == "air-bladder" && x.site == "fingers")
+            .find(|x| {
+                x.glove == Subject::Glove("air-bladder".into())
+                    && x.site == Place::Site(Site::Fingers)
+            })
             .unwrap();
         assert!(
             (air.change_vs_bare_pct.unwrap() - 100.0 * (air.a_w_rms / bare_f - 1.0)).abs() < 1e-9
@@ -1203,7 +1011,11 @@ mod tests {
             "{:?}",
             r.signal.warnings
         );
-        let fingers = r.results.iter().find(|x| x.site == "fingers").unwrap();
+        let fingers = r
+            .results
+            .iter()
+            .find(|x| x.site == Place::Site(Site::Fingers))
+            .unwrap();
         let want = 4.0 * analog_magnitude(Weighting::Wh, 125.0) / 2f64.sqrt()
             * models[0]
                 .transmissibility(Site::Fingers, 125.0)

@@ -3,11 +3,14 @@
 use havsim_model::{Model, Site};
 use serde::Serialize;
 
+use crate::JobError;
+use crate::identity::Subject;
+
 /// One value of the frequency response.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TransmissibilityPoint {
-    /// Model name: `bare` or the glove's.
-    pub glove: String,
+    /// The bare hand or the glove.
+    pub glove: Subject,
     /// Site name.
     pub site: String,
     /// Frequency, Hz.
@@ -19,17 +22,15 @@ pub struct TransmissibilityPoint {
 }
 
 /// `points` frequencies spaced logarithmically from `fmin_hz` to `fmax_hz` inclusive.
-pub fn log_sweep(fmin_hz: f64, fmax_hz: f64, points: usize) -> Result<Vec<f64>, String> {
+pub fn log_sweep(fmin_hz: f64, fmax_hz: f64, points: usize) -> Result<Vec<f64>, JobError> {
     if !(fmin_hz.is_finite() && fmin_hz > 0.0) {
-        return Err(format!("--fmin must be a frequency > 0 Hz, not {fmin_hz}"));
+        return Err(JobError::SweepStart { fmin_hz });
     }
     if !(fmax_hz.is_finite() && fmax_hz > fmin_hz) {
-        return Err(format!(
-            "--fmax ({fmax_hz} Hz) must be above --fmin ({fmin_hz} Hz)"
-        ));
+        return Err(JobError::SweepRange { fmin_hz, fmax_hz });
     }
     if !(2..=100_000).contains(&points) {
-        return Err(format!("--points must be from 2 to 100000, not {points}"));
+        return Err(JobError::SweepPoints { points });
     }
     let ratio = (fmax_hz / fmin_hz).ln();
     Ok((0..points)
@@ -62,7 +63,7 @@ pub fn transmissibility(
             for (&f, q) in freqs_hz.iter().zip(&responses) {
                 let Some(q) = q else { continue };
                 out.push(TransmissibilityPoint {
-                    glove: model.name.clone(),
+                    glove: Subject::of(model),
                     site: site.to_string(),
                     freq_hz: f,
                     magnitude: q[i].norm(),

@@ -225,7 +225,7 @@ impl Scenario {
         };
 
         let sites = match raw.options.sites {
-            None => vec![Site::Fingers, Site::Palm, Site::Forearm],
+            None => crate::identity::default_sites(None),
             Some(s) => {
                 let line = line_of(text, s.span().start);
                 s.into_inner()

@@ -103,16 +103,19 @@ fn tool_table(r: &BatchResult, csv: bool) -> Table {
             };
             t.push(vec![
                 tool.tool.clone(),
-                row.glove.clone(),
-                row.site.clone(),
+                row.glove.to_string(),
+                row.site.to_string(),
                 a_w,
                 change,
                 a8,
-                row.detail.a8_from.into(),
+                row.detail.a8_from.as_str().into(),
                 format!("{}", tool.duration_h),
             ]);
             if csv && let Some(last) = t.rows.last_mut() {
-                last.extend(super::axis_cells(&tool.signal, row.site == "handle"));
+                last.extend(super::axis_cells(
+                    &tool.signal,
+                    row.site == havsim::Place::Handle,
+                ));
             }
         }
     }
@@ -140,8 +143,8 @@ fn day_table(r: &BatchResult, csv: bool) -> Table {
             (sig(d.a8, 3), pct(d.change_vs_bare_pct))
         };
         t.push(vec![
-            d.glove.clone(),
-            d.site.clone(),
+            d.glove.to_string(),
+            d.site.to_string(),
             a8,
             change,
             if d.complete { "yes" } else { "NO" }.into(),
@@ -161,7 +164,11 @@ fn ranking_table(r: &BatchResult) -> Table {
                 .zip(&rk.a_w_rms)
                 .map(|(g, a)| format!("{g} ({})", sig(*a, 3)))
                 .collect();
-            t.push(vec![tool.tool.clone(), rk.site.clone(), list.join(" < ")]);
+            t.push(vec![
+                tool.tool.clone(),
+                rk.site.to_string(),
+                list.join(" < "),
+            ]);
         }
     }
     t
@@ -243,7 +250,7 @@ fn render(r: &BatchResult, format: Format) -> Result<String> {
                         esc(&x.tool),
                         x.glove
                             .as_ref()
-                            .map(|g| format!(" ({})", esc(g)))
+                            .map(|g| format!(" ({})", esc(g.as_str())))
                             .unwrap_or_default(),
                         esc(&output::report_error(&x.error))
                     ));
@@ -311,11 +318,11 @@ fn write_outputs(out: &mut OutputDir, r: &BatchResult, models: &[Model]) -> Resu
     }
     let mut put = |name: &str, text: &str| out.put(name, text.as_bytes());
     for (tool, (spectra_name, bars_name)) in r.tools.iter().zip(&plot_names) {
-        let site_names: Vec<String> = {
-            let mut v: Vec<String> = Vec::new();
+        let site_names: Vec<havsim::Place> = {
+            let mut v: Vec<havsim::Place> = Vec::new();
             for row in &tool.results {
                 if !v.contains(&row.site) {
-                    v.push(row.site.clone());
+                    v.push(row.site);
                 }
             }
             v
@@ -323,13 +330,13 @@ fn write_outputs(out: &mut OutputDir, r: &BatchResult, models: &[Model]) -> Resu
         let spectra: Vec<Panel> = site_names
             .iter()
             .map(|site| Panel {
-                title: site.clone(),
+                title: site.to_string(),
                 series: tool
                     .results
                     .iter()
                     .filter(|row| &row.site == site)
                     .map(|row| Series {
-                        name: row.glove.clone(),
+                        name: row.glove.to_string(),
                         points: row
                             .detail
                             .bands
@@ -360,7 +367,7 @@ fn write_outputs(out: &mut OutputDir, r: &BatchResult, models: &[Model]) -> Resu
                         .map(|site| {
                             tool.results
                                 .iter()
-                                .find(|x| &x.glove == g && &x.site == site)
+                                .find(|x| x.glove.as_str() == g && &x.site == site)
                                 .map_or(f64::NAN, |x| x.a_w_rms)
                         })
                         .collect(),
@@ -375,7 +382,7 @@ fn write_outputs(out: &mut OutputDir, r: &BatchResult, models: &[Model]) -> Resu
                     tool.tool
                 ),
                 "a_w (m/s^2)",
-                &site_names,
+                &site_names.iter().map(|s| s.to_string()).collect::<Vec<_>>(),
                 &series,
             )?,
         )?;

@@ -106,22 +106,22 @@ pub fn run(a: Args) -> Result<ExitCode> {
 
 /// The one-third-octave spectra at each site, one line per glove.
 pub fn spectra_plot(r: &ReplayResult, title: &str) -> Result<String> {
-    let mut sites: Vec<String> = Vec::new();
+    let mut sites: Vec<havsim::Place> = Vec::new();
     for row in &r.results {
         if !sites.contains(&row.site) {
-            sites.push(row.site.clone());
+            sites.push(row.site);
         }
     }
     let panels: Vec<Panel> = sites
         .iter()
         .map(|s| Panel {
-            title: s.clone(),
+            title: s.to_string(),
             series: r
                 .results
                 .iter()
                 .filter(|row| &row.site == s && !row.bands.is_empty())
                 .map(|row| Series {
-                    name: row.glove.clone(),
+                    name: row.glove.to_string(),
                     points: row.bands.iter().map(|b| (b.nominal_hz, b.rms)).collect(),
                 })
                 .collect(),
@@ -150,8 +150,8 @@ fn band_table(r: &ReplayResult) -> Table {
     for row in &r.results {
         for b in &row.bands {
             t.push(vec![
-                row.glove.clone(),
-                row.site.clone(),
+                row.glove.to_string(),
+                row.site.to_string(),
                 sig(b.nominal_hz, 3),
                 sig(b.rms, 4),
                 sig(b.weighted_rms, 4),
@@ -204,8 +204,8 @@ pub fn render(r: &ReplayResult, format: Format) -> Result<String> {
     for row in &r.results {
         let change = row.change_vs_bare_pct.filter(|c| c.is_finite());
         t.push(vec![
-            row.glove.clone(),
-            row.site.clone(),
+            row.glove.to_string(),
+            row.site.to_string(),
             num(row.a_w_rms, 4),
             num(row.a_bl_rms, 4),
             num(row.mtvv, 4),
@@ -230,13 +230,16 @@ pub fn render(r: &ReplayResult, format: Format) -> Result<String> {
             },
             opt(row.a8, 3),
             if row.a8.is_some() {
-                row.a8_from.into()
+                row.a8_from.as_str().into()
             } else {
                 String::new()
             },
         ]);
         if csv && let Some(last) = t.rows.last_mut() {
-            last.extend(super::axis_cells(&r.signal, row.site == "handle"));
+            last.extend(super::axis_cells(
+                &r.signal,
+                row.site == havsim::Place::Handle,
+            ));
         }
     }
     if format == Format::Csv {

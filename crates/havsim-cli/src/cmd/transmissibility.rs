@@ -89,7 +89,7 @@ pub fn fig4_svg(
                     name: m.name.clone(),
                     points: rows
                         .iter()
-                        .filter(|r| r.glove == m.name && r.site == s.as_str())
+                        .filter(|r| r.glove == havsim::Subject::of(m) && r.site == s.as_str())
                         .map(|r| (r.freq_hz, r.magnitude))
                         .collect(),
                 })
@@ -152,7 +152,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
                         format!("{:.1}", r.phase_deg),
                     )
                 };
-                t.push(vec![r.glove.clone(), r.site.clone(), freq, mag, ph]);
+                t.push(vec![r.glove.to_string(), r.site.clone(), freq, mag, ph]);
             }
             t.render(f)
         }
