@@ -160,6 +160,35 @@ impl<S: SignalSource> SignalSource for WithAxisFactor<S> {
 
 /// Runs `scenario` with `models` on `jobs` worker threads (`None`: one per core); `progress` is
 /// called once per finished tool × glove with (done, total).
+///
+/// ```
+/// use havsim::batch::run_batch;
+/// use havsim::scenario::Scenario;
+///
+/// let text = r#"
+/// [scenario]
+/// name = "demo"
+/// gloves = ["bare", "air-bladder"]
+/// [[tools]]
+/// name = "grinder"
+/// duration = "2h"
+/// synth = "grinder"
+/// [tools.params]
+/// duration_s = 1
+/// "#;
+/// let scenario = Scenario::parse(text, std::path::Path::new("demo.toml"))?;
+/// let models = havsim::models::load_models(None, &scenario.gloves)?;
+/// let r = run_batch(&scenario, &models, Some(1), &|_, _| {})?;
+/// assert!(r.failures.is_empty());
+/// let glove = r.tools[0]
+///     .results
+///     .iter()
+///     .find(|x| !x.glove.is_bare() && x.site != havsim::Place::Handle)
+///     .expect("a gloved site row");
+/// assert!(glove.change_vs_bare_pct.is_some());
+/// assert!(r.day.iter().all(|d| d.complete));
+/// # Ok::<(), havsim::JobError>(())
+/// ```
 pub fn run_batch(
     scenario: &Scenario,
     models: &[Model],

@@ -279,3 +279,75 @@ impl JobError {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::load_models;
+
+    #[test]
+    fn errors_name_the_setting_by_hint_never_by_flag() {
+        let bare = load_models(None, &["bare".into()]).unwrap();
+        let mut src =
+            havsim_signal::MemorySource::mono("m", 10_000.0, "z", vec![0.0; 100]).unwrap();
+        let settle = crate::replay::ReplayOptions {
+            settle_s: -1.0,
+            ..Default::default()
+        };
+        let scenario = crate::scenario::Scenario::parse(
+            "[scenario]\nname = \"t\"\n[[tools]]\nname = \"g\"\nduration = \"1h\"\nsynth = \"grinder\"\n",
+            std::path::Path::new("t.toml"),
+        )
+        .unwrap();
+        let cases: Vec<(JobError, Option<Hint>)> = vec![
+            (
+                crate::replay::replay(&mut src, &bare, &settle).unwrap_err(),
+                Some(Hint::Settle),
+            ),
+            (
+                crate::batch::run_batch(&scenario, &bare, Some(0), &|_, _| {}).unwrap_err(),
+                Some(Hint::Jobs),
+            ),
+            (
+                crate::glove_test::glove_test(&bare).unwrap_err(),
+                Some(Hint::Glove),
+            ),
+            (
+                crate::exposure::ToolSpec::parse("grinder").unwrap_err(),
+                Some(Hint::Tool),
+            ),
+            (
+                crate::exposure::ToolSpec::parse("g=4@soon").unwrap_err(),
+                Some(Hint::Tool),
+            ),
+            (
+                crate::exposure::daily_exposure(&[], &Default::default(), 0.0).unwrap_err(),
+                Some(Hint::Tool),
+            ),
+            (
+                crate::response::log_sweep(0.0, 10.0, 5).unwrap_err(),
+                Some(Hint::SweepStart),
+            ),
+            (
+                crate::response::log_sweep(10.0, 5.0, 5).unwrap_err(),
+                Some(Hint::SweepEnd),
+            ),
+            (
+                crate::response::log_sweep(1.0, 5.0, 1).unwrap_err(),
+                Some(Hint::SweepPoints),
+            ),
+            (
+                crate::pipeline::check_work("s", 1e15, 12).unwrap_err(),
+                None,
+            ),
+        ];
+        for (e, hint) in cases {
+            let text = e.to_string();
+            assert!(!text.contains("--"), "{text}");
+            assert_eq!(e.hint(), hint, "{text}");
+            if let Some(h) = hint {
+                assert!(h.setting().starts_with("the "));
+            }
+        }
+    }
+}

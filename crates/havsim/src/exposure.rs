@@ -370,6 +370,16 @@ pub fn handle_ahv(
 
 /// Evaluates a working day; signal files are read with `read` (units per tool where given),
 /// dropping `settle_s` seconds.
+///
+/// ```
+/// use havsim::exposure::{ToolSpec, daily_exposure};
+///
+/// let tools = [ToolSpec::parse("grinder=4@2h")?, ToolSpec::parse("drill=6@1h")?];
+/// let day = daily_exposure(&tools, &Default::default(), 0.0)?;
+/// assert!((day.a8 - (4.0f64.powi(2) * 2.0 / 8.0 + 36.0 / 8.0).sqrt()).abs() < 1e-12);
+/// assert!(day.eav_reached);
+/// # Ok::<(), havsim::JobError>(())
+/// ```
 pub fn daily_exposure(
     tools: &[ToolSpec],
     read: &ReadOptions,

@@ -54,6 +54,14 @@ fn gloved(models: &[Model]) -> Result<Vec<&Model>, JobError> {
 }
 
 /// Exact TR_M and TR_H from the frequency response, for every gloved model (bare is skipped).
+///
+/// ```
+/// let models = havsim::models::load_models(None, &["air-bladder".into()])?;
+/// let rows = havsim::glove_test::glove_test(&models)?;
+/// assert_eq!(rows.len(), 2); // palm, fingers
+/// assert!(rows.iter().all(|r| r.tr_m > 0.0 && r.tr_h > 0.0));
+/// # Ok::<(), havsim::JobError>(())
+/// ```
 pub fn glove_test(models: &[Model]) -> Result<Vec<GloveTestResult>, JobError> {
     let grid = iso10819::frequency_grid();
     let mut out = Vec::new();
@@ -92,6 +100,16 @@ pub fn glove_test(models: &[Model]) -> Result<Vec<GloveTestResult>, JobError> {
 /// TR_M and TR_H by simulating `duration_s` of each random spectrum at `sample_rate_hz`
 /// (after `settle_s`), through the time-domain engine and W_h meters. Also returns the
 /// simulation's warnings (its measured accuracy, a short signal, ...), each once.
+///
+/// ```
+/// use havsim_sim::Integrator;
+///
+/// let models = havsim::models::load_models(None, &["gel-filled".into()])?;
+/// let (rows, _warnings) =
+///     havsim::glove_test::glove_test_simulated(&models, 1.0, 10_000.0, 1, Integrator::Exact)?;
+/// assert_eq!(rows[0].site, "palm");
+/// # Ok::<(), havsim::JobError>(())
+/// ```
 pub fn glove_test_simulated(
     models: &[Model],
     duration_s: f64,

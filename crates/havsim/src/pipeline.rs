@@ -1,8 +1,8 @@
 //! The one pipeline every time-domain job runs: source → checks → pre-roll → engine → sinks.
 //!
-//! [`Pipeline::open`] checks the job (rows, planned engine, work), reads the first block ahead
-//! and decides the pre-roll; [`Pipeline::run_serial`] or [`Pipeline::run_parallel`] then stream
-//! [`Block`]s (drive axis, other axes, simulated rows, all planar) into a [`Sink`]: the meters of
+//! `Pipeline::open` checks the job (rows, planned engine, work), reads the first block ahead
+//! and decides the pre-roll; `Pipeline::run_serial` or `Pipeline::run_parallel` then stream
+//! `Block`s (drive axis, other axes, simulated rows, all planar) into a `Sink`: the meters of
 //! a replay, or the writer of a simulation. With the parallel run, reading and simulating run on
 //! one core while the sink takes the previous block on another; results are identical.
 

@@ -45,6 +45,17 @@ pub fn default_sweep() -> Vec<f64> {
 
 /// T_site for every model × site × frequency, in that nesting order. Sites a model lacks
 /// (the glove surfaces on the bare hand) are skipped for it.
+///
+/// ```
+/// use havsim_model::Site;
+///
+/// let models = havsim::models::load_models(None, &["bare".into()])?;
+/// let freqs = havsim::response::log_sweep(10.0, 1000.0, 3)?;
+/// let points = havsim::response::transmissibility(&models, &[Site::Fingers], &freqs);
+/// assert_eq!(points.len(), 3);
+/// assert_eq!(points[0].glove, havsim::Subject::Bare);
+/// # Ok::<(), havsim::JobError>(())
+/// ```
 pub fn transmissibility(
     models: &[Model],
     sites: &[Site],

@@ -57,11 +57,13 @@ impl<W: FnMut(&[f64]) -> Result<(), JobError>> Sink for FrameWriter<W> {
 /// ```
 /// use havsim::simulate::{channel_names, simulate};
 /// use havsim_model::Site;
+/// use havsim_signal::SignalSource;
 /// use havsim_signal::synth::{Profile, ProfileParams, Synth};
 ///
 /// let mut params = ProfileParams::new(Profile::Grinder);
 /// params.duration_s = 1.0;
 /// let mut source = Synth::new(Profile::Grinder, params)?;
+/// let fs = source.info().sample_rate_hz;
 /// let models = havsim::models::load_models(None, &["bare".into()])?;
 /// let sites = [Site::Fingers, Site::Palm];
 /// let channels = channel_names(&models, &sites).len();
@@ -71,7 +73,7 @@ impl<W: FnMut(&[f64]) -> Result<(), JobError>> Sink for FrameWriter<W> {
 ///         frames += block.len() / channels;
 ///         Ok(())
 ///     })?;
-/// assert_eq!(frames as f64, report.duration_s * 10_000.0);
+/// assert_eq!(frames as f64, report.duration_s * fs);
 /// # Ok::<(), havsim::JobError>(())
 /// ```
 pub fn simulate(
