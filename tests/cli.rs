@@ -601,3 +601,24 @@ fn batch_and_replay_take_a_user_model_file() {
         "the report names the model file"
     );
 }
+
+#[test]
+fn library_hints_become_the_commands_flags() {
+    // The library's messages name settings in words; the command adds its flag.
+    for (args, flag) in [
+        (
+            &["replay", "signals/grinder.wav", "--settle=-1"][..],
+            "--settle",
+        ),
+        (
+            &["transmissibility", "--fmin", "10", "--fmax", "5"][..],
+            "--fmax",
+        ),
+        (&["transmissibility", "--points", "1"][..], "--points"),
+        (&["exposure", "--tool", "grinder=4"][..], "--tool"),
+        (&["glove-test", "--glove", "bare"][..], "--glove"),
+    ] {
+        let e = fails(args);
+        assert!(e.contains(&format!("(set with {flag})")), "{args:?}: {e}");
+    }
+}

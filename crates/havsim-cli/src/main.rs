@@ -80,6 +80,9 @@ fn main() -> std::process::ExitCode {
                     msg = format!("{msg}: {c}");
                 }
             }
+            if let Some(flag) = output::flag_for(&e) {
+                msg = format!("{msg} (set with {flag})");
+            }
             eprintln!("havsim: error: {msg}");
             std::process::ExitCode::from(2)
         }

@@ -30,6 +30,25 @@ impl From<Format> for havsim::report::Format {
     }
 }
 
+/// The command-line flag for the setting an error's hint names: the library's errors say what to
+/// change in words (they serve Python and scenario files too); only the command knows its flags.
+pub fn flag_for(e: &anyhow::Error) -> Option<&'static str> {
+    use havsim::Hint;
+    let hint = e
+        .chain()
+        .find_map(|c| c.downcast_ref::<havsim::JobError>())?
+        .hint()?;
+    Some(match hint {
+        Hint::Settle => "--settle",
+        Hint::Jobs => "--jobs",
+        Hint::Glove => "--glove",
+        Hint::Tool => "--tool",
+        Hint::SweepStart => "--fmin",
+        Hint::SweepEnd => "--fmax",
+        Hint::SweepPoints => "--points",
+    })
+}
+
 /// Writes `bytes` to `path` atomically (see [`havsim::signal::write::write_atomic`]: exclusive,
 /// unpredictably named temporary file, fsync, rename), so an interrupted run never leaves a
 /// half-written file and a planted symlink is never followed.

@@ -77,7 +77,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     } else if (a.fmin, a.fmax, a.points) == (2.0, 2000.0, 301) {
         default_sweep()
     } else {
-        log_sweep(a.fmin, a.fmax, a.points).map_err(anyhow::Error::msg)?
+        log_sweep(a.fmin, a.fmax, a.points)?
     };
     let rows = transmissibility(&models, &sites, &freqs);
     if let Some(path) = &a.plot {

@@ -62,16 +62,16 @@ pub fn tool_table(r: &BatchResult, csv: bool) -> Table {
             };
             t.push(vec![
                 tool.tool.clone(),
-                row.glove.clone(),
-                row.site.clone(),
+                row.glove.to_string(),
+                row.site.to_string(),
                 a_w,
                 change,
                 a8,
-                row.detail.a8_from.into(),
+                row.detail.a8_from.as_str().into(),
                 format!("{}", tool.duration_h),
             ]);
             if csv && let Some(last) = t.rows.last_mut() {
-                last.extend(axis_cells(&tool.signal, row.site == "handle"));
+                last.extend(axis_cells(&tool.signal, row.site == crate::Place::Handle));
             }
         }
     }
@@ -99,8 +99,8 @@ pub fn day_table(r: &BatchResult, csv: bool) -> Table {
             (sig(d.a8, 3), pct(d.change_vs_bare_pct))
         };
         t.push(vec![
-            d.glove.clone(),
-            d.site.clone(),
+            d.glove.to_string(),
+            d.site.to_string(),
             a8,
             change,
             if d.complete { "yes" } else { "NO" }.into(),
@@ -121,7 +121,11 @@ pub fn ranking_table(r: &BatchResult) -> Table {
                 .zip(&rk.a_w_rms)
                 .map(|(g, a)| format!("{g} ({})", sig(*a, 3)))
                 .collect();
-            t.push(vec![tool.tool.clone(), rk.site.clone(), list.join(" < ")]);
+            t.push(vec![
+                tool.tool.clone(),
+                rk.site.to_string(),
+                list.join(" < "),
+            ]);
         }
     }
     t
@@ -204,7 +208,7 @@ pub fn render(r: &BatchResult, format: Format) -> Result<String, ReportError> {
                         esc(&x.tool),
                         x.glove
                             .as_ref()
-                            .map(|g| format!(" ({})", esc(g)))
+                            .map(|g| format!(" ({})", esc(g.as_str())))
                             .unwrap_or_default(),
                         esc(&report_error(&x.error))
                     ));

@@ -35,11 +35,11 @@ pub enum ReportError {
     Json(#[from] serde_json::Error),
 }
 
-/// Each distinct name once, in order of first appearance (sites of a result's rows, for the
-/// panels and bars of a plot).
-pub fn distinct<'a>(names: impl IntoIterator<Item = &'a String>) -> Vec<String> {
-    let mut v: Vec<String> = Vec::new();
-    for n in names {
+/// Each distinct item once, in order of first appearance (the places of a result's rows, for
+/// the panels and bars of a plot).
+pub fn distinct<'a, T: Clone + PartialEq + 'a>(items: impl IntoIterator<Item = &'a T>) -> Vec<T> {
+    let mut v: Vec<T> = Vec::new();
+    for n in items {
         if !v.contains(n) {
             v.push(n.clone());
         }

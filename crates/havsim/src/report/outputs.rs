@@ -219,13 +219,13 @@ impl BatchOutput for ToolPlots {
             let spectra: Vec<Panel> = site_names
                 .iter()
                 .map(|site| Panel {
-                    title: site.clone(),
+                    title: site.to_string(),
                     series: tool
                         .results
                         .iter()
                         .filter(|row| &row.site == site)
                         .map(|row| Series {
-                            name: row.glove.clone(),
+                            name: row.glove.to_string(),
                             points: row
                                 .detail
                                 .bands
@@ -255,7 +255,7 @@ impl BatchOutput for ToolPlots {
                         .map(|site| {
                             tool.results
                                 .iter()
-                                .find(|x| &x.glove == g && &x.site == site)
+                                .find(|x| x.glove.as_str() == g && &x.site == site)
                                 .map_or(f64::NAN, |x| x.a_w_rms)
                         })
                         .collect();
@@ -270,7 +270,7 @@ impl BatchOutput for ToolPlots {
                         tool.tool
                     ),
                     "a_w (m/s^2)",
-                    &site_names,
+                    &site_names.iter().map(|s| s.to_string()).collect::<Vec<_>>(),
                     &series,
                 )?,
             );
