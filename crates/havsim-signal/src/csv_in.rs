@@ -12,11 +12,12 @@
 use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
 
-use crate::error::{SignalError, SignalWarning};
-use crate::stats::{Stats, check_sample_rate_hint};
+use crate::checked::{Checked, Decoder};
+use crate::error::{Hint, RateAdvice, SignalError, SignalWarning};
+use crate::stats::check_sample_rate;
 use crate::{
-    Input, MAX_CHANNELS, MAX_LINE_BYTES, ReadOptions, SignalInfo, SignalReport, SignalSource,
-    TimeUnit, Units, UnitsSource, choose_channels, excerpt, frames_fit,
+    Input, MAX_CHANNELS, MAX_LINE_BYTES, ReadOptions, SignalInfo, TimeUnit, Units, UnitsSource,
+    choose_channels, excerpt, frames_fit,
 };
 
 /// Rows read ahead at open to estimate the sample rate from the time column.
@@ -97,10 +98,11 @@ struct Cells {
     num: String,
 }
 
-/// A CSV recording read row by row with a fixed buffer.
-pub struct CsvSource {
+/// A CSV recording read row by row with a fixed buffer. A [`Decoder`]: read it through
+/// [`Checked`].
+pub struct CsvSource<R = Input> {
     path: PathBuf,
-    reader: csv::Reader<LineLimit<BufReader<Input>>>,
+    reader: csv::Reader<LineLimit<BufReader<R>>>,
     record: csv::ByteRecord,
     /// Lines before the first line the CSV parser reads (comments and the header).
     line_offset: u64,
@@ -130,13 +132,14 @@ pub struct CsvSource {
     /// The rate given by the options or the comment, and where from.
     stated: Option<(f64, &'static str)>,
     end_checked: bool,
-    stats: Stats,
+    /// Rows delivered so far.
+    rows: u64,
     done: bool,
     /// Scratch row [line, time, quantum, values...], allocated once.
     row: Vec<f64>,
 }
 
-impl std::fmt::Debug for CsvSource {
+impl<R> std::fmt::Debug for CsvSource<R> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("CsvSource")
             .field("info", &self.info)
@@ -300,6 +303,7 @@ fn read_line_bounded(
 
 fn line_too_long(path: &Path, line: u64) -> SignalError {
     SignalError::BadCsv {
+        hint: None,
         path: path.into(),
         line: Some(line),
         detail: format!(
@@ -310,19 +314,21 @@ fn line_too_long(path: &Path, line: u64) -> SignalError {
 }
 
 impl CsvSource {
-    /// Opens `path` as CSV; see [`ReadOptions`] and the module documentation for the shape.
-    pub fn open(path: &Path, opts: &ReadOptions) -> Result<Self, SignalError> {
-        let (_, input) = crate::open_input(path)?;
-        CsvSource::from_input(path, input, opts)
+    /// Opens `path` (`-`: stdin) as CSV, with the checks; see [`ReadOptions`] and the module
+    /// documentation for the shape.
+    pub fn open(path: &Path, opts: &ReadOptions) -> Result<Checked<Self>, SignalError> {
+        let (name, _, input) = crate::open_input(path)?;
+        Ok(Checked::new(CsvSource::from_reader(&name, input, opts)?))
     }
+}
 
-    pub(crate) fn from_input(
-        path: &Path,
-        input: Input,
-        opts: &ReadOptions,
-    ) -> Result<Self, SignalError> {
+impl<R: Read + Send> CsvSource<R> {
+    /// Reads CSV text front to back (no seeking: a pipe works); `name` names it in messages.
+    /// Wrap the result in [`Checked`] to read it as a [`crate::SignalSource`].
+    pub fn from_reader(name: &str, input: R, opts: &ReadOptions) -> Result<Self, SignalError> {
         opts.validate()?;
-        let name = path.display().to_string();
+        let path = Path::new(name);
+        let name = name.to_string();
         let ioe = |e| crate::io_err(path, e);
         let mut br = BufReader::with_capacity(1 << 16, input);
 
@@ -358,12 +364,14 @@ impl CsvSource {
         }
         if line_no == 0 {
             return Err(SignalError::Empty {
+                hint: None,
                 path: path.into(),
                 what: "0 bytes".into(),
             });
         }
         let Some((header_line, header_raw)) = header_line else {
             return Err(SignalError::Empty {
+                hint: None,
                 path: path.into(),
                 what: "no header row (only comments or blank lines)".into(),
             });
@@ -373,6 +381,7 @@ impl CsvSource {
         let fields = header_line.bytes().filter(|&b| b == delim).count() + 1;
         if fields > MAX_CHANNELS + 1 {
             return Err(SignalError::BadCsv {
+                hint: None,
                 path: path.into(),
                 line: Some(header_no),
                 detail: format!(
@@ -399,12 +408,14 @@ impl CsvSource {
         };
         if headers.iter().all(|h| h.is_empty()) {
             return Err(SignalError::Empty {
+                hint: None,
                 path: path.into(),
                 what: "the header row is empty".into(),
             });
         }
         if headers.iter().any(|h| h.is_empty()) {
             return Err(SignalError::BadCsv {
+                hint: None,
                 path: path.into(),
                 line: Some(header_no),
                 detail: "a header cell is empty: every column needs a name".into(),
@@ -412,6 +423,7 @@ impl CsvSource {
         }
         if headers.len() == 1 && header_line.parse::<f64>().is_ok() {
             return Err(SignalError::BadCsv {
+                hint: None,
                 path: path.into(),
                 line: Some(header_no),
                 detail: format!(
@@ -440,10 +452,11 @@ impl CsvSource {
                     Some(i) => Some(i),
                     None => {
                         return Err(SignalError::BadCsv {
+                            hint: Some(Hint::TimeColumn),
                             path: path.into(),
                             line: Some(header_no),
                             detail: format!(
-                                "no column {:?} for the time column (--time-col); columns are {}",
+                                "no column {:?} for the time column; columns are {}",
                                 excerpt(w),
                                 headers
                                     .iter()
@@ -467,10 +480,11 @@ impl CsvSource {
                     Some(Err(u)) => {
                         if opts.time_unit.is_none() {
                             return Err(SignalError::BadCsv {
+                                hint: Some(Hint::TimeUnit),
                                 path: path.into(),
                                 line: Some(header_no),
                                 detail: format!(
-                                    "the time column \"{h}\" is in {:?}, which is not understood: head it `time [s]`, `time [ms]` or `time [us]`, or pass --time-unit s|ms|us",
+                                    "the time column \"{h}\" is in {:?}, which is not understood: head it `time [s]`, `time [ms]` or `time [us]`, or give the time unit (s, ms or us)",
                                     excerpt(&u)
                                 ),
                             });
@@ -485,8 +499,8 @@ impl CsvSource {
                             path: path.into(),
                             column: h.clone(),
                             header_unit: hu.to_string(),
-                            option: "--time-unit".into(),
                             option_unit: ou.to_string(),
+                            hint: Hint::TimeUnit,
                         });
                     }
                     (Some(hu), _) => {
@@ -494,7 +508,9 @@ impl CsvSource {
                         hu
                     }
                     (None, Some(ou)) => {
-                        notes.push(format!("time column \"{h}\" in {ou} (from --time-unit)"));
+                        notes.push(format!(
+                            "time column \"{h}\" in {ou} (from the time-unit option)"
+                        ));
                         ou
                     }
                     (None, None) => {
@@ -510,6 +526,7 @@ impl CsvSource {
             .collect();
         if chan_cols.is_empty() {
             return Err(SignalError::BadCsv {
+                hint: None,
                 path: path.into(),
                 line: None,
                 detail: "no acceleration column: the header has only a time column".into(),
@@ -526,6 +543,7 @@ impl CsvSource {
                 Some(unit) => match &header_unit {
                     Some((prev, col)) if *prev != unit => {
                         return Err(SignalError::BadCsv {
+                            hint: None,
                             path: path.into(),
                             line: Some(header_no),
                             detail: format!(
@@ -537,7 +555,7 @@ impl CsvSource {
                     None => header_unit = Some((unit, h.clone())),
                 },
                 None => warnings.push(SignalWarning::Other(format!(
-                    "column \"{h}\" has the unit {:?}, which is not an acceleration unit (m/s², g, mm/s²); it is read as acceleration anyway: choose the acceleration channel with --channel",
+                    "column \"{h}\" has the unit {:?}, which is not an acceleration unit (m/s², g, mm/s²); it is read as acceleration anyway: choose the acceleration channel by name or number",
                     excerpt(u)
                 ))),
             }
@@ -548,7 +566,7 @@ impl CsvSource {
                     path: path.into(),
                     column: col.clone(),
                     header_unit: hu.to_string(),
-                    option: "--units (`units` in a scenario)".into(),
+                    hint: Hint::Units,
                     option_unit: ou.to_string(),
                 });
             }
@@ -559,12 +577,12 @@ impl CsvSource {
                 (*hu, UnitsSource::Header)
             }
             (None, Some(ou)) => {
-                notes.push(format!("acceleration unit {ou} from --units"));
+                notes.push(format!("acceleration unit {ou} from the units option"));
                 (ou, UnitsSource::Options)
             }
             (None, None) => {
                 notes.push(
-                    "acceleration unit m/s² (the default: no unit in the header, no --units)"
+                    "acceleration unit m/s² (the default: no unit in the header or the options)"
                         .into(),
                 );
                 (Units::MetresPerSecondSquared, UnitsSource::Default)
@@ -588,7 +606,7 @@ impl CsvSource {
                 too_long: None,
             });
         let decimal = if opts.decimal_comma {
-            notes.push("decimal comma (--decimal-comma)".into());
+            notes.push("decimal comma (from the options)".into());
             Decimal::Comma
         } else if delim == b',' {
             Decimal::Point
@@ -596,7 +614,7 @@ impl CsvSource {
             Decimal::Unknown
         };
         let stated = match (opts.sample_rate_hz, comment_rate) {
-            (Some(fs), _) => Some((fs, "--fs (`sample_rate_hz` in a scenario)")),
+            (Some(fs), _) => Some((fs, Hint::SampleRate.option_words())),
             (None, Some(fs)) => Some((fs, "the `# sample_rate_hz` comment")),
             (None, None) => None,
         };
@@ -639,7 +657,7 @@ impl CsvSource {
             rate_from_time: false,
             stated,
             end_checked: false,
-            stats: Stats::new(&channel_names),
+            rows: 0,
             done: false,
             row: Vec::new(),
         };
@@ -658,6 +676,7 @@ impl CsvSource {
         let rows = src.ahead.len() / stride;
         if rows == 0 {
             return Err(SignalError::Empty {
+                hint: None,
                 path: path.into(),
                 what: "a header but no data rows".into(),
             });
@@ -746,14 +765,16 @@ impl CsvSource {
             }
             (None, None) if time_col.is_some() => {
                 return Err(SignalError::Empty {
+                    hint: Some(Hint::SampleRate),
                     path: path.into(),
-                    what: "a single data row: the sample rate cannot be inferred from one time value (pass --fs, or `sample_rate_hz` in a scenario)".into(),
+                    what: "a single data row: the sample rate cannot be inferred from one time value (give the sample rate)".into(),
                 });
             }
             (None, None) => return Err(SignalError::NoSampleRate { path: path.into() }),
         };
-        let (low, high) = rate_hints(src.rate_from_time, time_unit, fs);
-        warnings.extend(check_sample_rate_hint(&name, fs, &low, &high)?);
+        let floor = opts.limits.min_sample_rate_hz;
+        let (low, high) = rate_hints(src.rate_from_time, time_unit, fs, floor);
+        warnings.extend(check_sample_rate(&name, fs, &opts.limits, low, high)?);
         src.period_s = 1.0 / fs;
         // Check the time steps of the rows read ahead.
         if src.time_col.is_some() {
@@ -833,6 +854,7 @@ impl CsvSource {
         // The header is read apart, so the parser checks row lengths only among data rows.
         if self.record.len() != self.headers.len() {
             return Err(SignalError::BadCsv {
+                hint: None,
                 path: self.path.clone(),
                 line: Some(line),
                 detail: format!(
@@ -879,14 +901,14 @@ impl CsvSource {
                 stated_hz: fs,
                 stated_from: from.into(),
                 time_hz: overall,
-                detail: format!("all {} rows, t = {t0} s to {t1} s", self.stats.frames),
+                detail: format!("all {} rows, t = {t0} s to {t1} s", self.rows),
             });
         }
         Ok(())
     }
 }
 
-impl CsvSource {
+impl<R: Read + Send> CsvSource<R> {
     /// Records row `i`'s time as a candidate last endpoint of the rate fit.
     fn note_time(&mut self, i: u64, t: f64, q: f64) {
         self.last_time = (i, t, q);
@@ -935,22 +957,29 @@ impl Cells {
         is_time: bool,
     ) -> Result<(f64, f64), SignalError> {
         let line = at.line;
-        let bad = |hint: String| SignalError::NotANumber {
+        let bad = |advice: String, hint: Option<Hint>| SignalError::NotANumber {
             path: at.path.into(),
             line,
             column: at.headers[col].clone(),
             text: excerpt(&String::from_utf8_lossy(text)),
+            advice,
             hint,
         };
         let plain = || {
             if is_time {
-                "every cell of the time column must be a number (seconds, or the unit in its header / --time-unit), not a date or clock time; choose another column with --time-col, or drop it and pass --fs".to_string()
+                bad(
+                    "every cell of the time column must be a number (seconds, or the unit in its header or the time-unit option), not a date or clock time; choose another time column, or drop it and give the sample rate".to_string(),
+                    Some(Hint::TimeColumn),
+                )
             } else {
-                "every cell of the acceleration columns must be a decimal number".to_string()
+                bad(
+                    "every cell of the acceleration columns must be a decimal number".to_string(),
+                    None,
+                )
             }
         };
         let Ok(s) = std::str::from_utf8(text) else {
-            return Err(bad(plain()));
+            return Err(plain());
         };
         let s = s.trim();
         let comma = s.contains(',');
@@ -958,13 +987,15 @@ impl Cells {
         if comma && point {
             return Err(bad(
                 "it has both '.' and ',' (a thousands separator?): export the numbers without thousands separators".into(),
+                None,
             ));
         }
         let s = if comma {
             match self.decimal {
                 Decimal::Point => {
                     return Err(bad(
-                        "a decimal comma, but this file's numbers use '.' (the delimiter is ',', or earlier numbers had a '.'): export the file with one decimal separator, or pass --decimal-comma if all numbers use ','".into(),
+                        "a decimal comma, but this file's numbers use '.' (the delimiter is ',', or earlier numbers had a '.'): export the file with one decimal separator, or read it with a decimal comma if all numbers use ','".into(),
+                        Some(Hint::DecimalComma),
                     ));
                 }
                 Decimal::Unknown => {
@@ -983,6 +1014,7 @@ impl Cells {
                     Decimal::Comma => {
                         return Err(bad(
                             "the file uses a decimal comma but this number has a '.': export the file with one decimal separator".into(),
+                            None,
                         ));
                     }
                     Decimal::Unknown => self.decimal = Decimal::Point,
@@ -993,7 +1025,7 @@ impl Cells {
         };
         let v: f64 = match s.parse() {
             Ok(v) => v,
-            Err(_) => return Err(bad(plain())),
+            Err(_) => return Err(plain()),
         };
         if !v.is_finite() {
             return Err(SignalError::NonFinite {
@@ -1008,50 +1040,42 @@ impl Cells {
 }
 
 /// What to suggest when the rate is out of range: a time column in the wrong unit is the
-/// common mistake.
-fn rate_hints(from_time: bool, unit: Option<TimeUnit>, fs: f64) -> (String, String) {
-    let plausible = |f: f64| (2500.0..=1e6).contains(&f);
-    let mut low = "record again at a higher rate".to_string();
-    let mut high = "check the rate: --fs and `# sample_rate_hz` are in Hz".to_string();
+/// common mistake. A unit is suggested when it gives a rate from `floor_hz` to 1 MHz.
+fn rate_hints(
+    from_time: bool,
+    unit: Option<TimeUnit>,
+    fs: f64,
+    floor_hz: f64,
+) -> (RateAdvice, RateAdvice) {
+    let plausible = |f: f64| (floor_hz..=crate::MAX_SAMPLE_RATE_HZ).contains(&f);
+    let mut low = RateAdvice::RecordFaster;
+    let mut high = RateAdvice::CheckStatedRate;
+    let try_unit = |to: TimeUnit, gives_hz: f64| RateAdvice::TimeUnit {
+        now: unit,
+        unit: to,
+        gives_hz,
+    };
     if from_time {
         match unit {
             Some(TimeUnit::Seconds) => {
                 if plausible(fs * 1e3) {
-                    low = format!(
-                        "is the time column in ms? try --time-unit ms (that gives {} Hz)",
-                        fs * 1e3
-                    );
+                    low = try_unit(TimeUnit::Milliseconds, fs * 1e3);
                 } else if plausible(fs * 1e6) {
-                    low = format!(
-                        "is the time column in us? try --time-unit us (that gives {} Hz)",
-                        fs * 1e6
-                    );
+                    low = try_unit(TimeUnit::Microseconds, fs * 1e6);
                 }
             }
             Some(TimeUnit::Milliseconds) => {
                 if plausible(fs / 1e3) {
-                    high = format!(
-                        "is the time column in seconds though headed in ms (e.g. time_ms)? try --time-unit s (that gives {} Hz)",
-                        fs / 1e3
-                    );
+                    high = try_unit(TimeUnit::Seconds, fs / 1e3);
                 } else if plausible(fs * 1e3) {
-                    low = format!(
-                        "is the time column in us? try --time-unit us (that gives {} Hz)",
-                        fs * 1e3
-                    );
+                    low = try_unit(TimeUnit::Microseconds, fs * 1e3);
                 }
             }
             Some(TimeUnit::Microseconds) => {
                 if plausible(fs / 1e6) {
-                    high = format!(
-                        "is the time column in seconds though headed in us? try --time-unit s (that gives {} Hz)",
-                        fs / 1e6
-                    );
+                    high = try_unit(TimeUnit::Seconds, fs / 1e6);
                 } else if plausible(fs / 1e3) {
-                    high = format!(
-                        "is the time column in ms though headed in us? try --time-unit ms (that gives {} Hz)",
-                        fs / 1e3
-                    );
+                    high = try_unit(TimeUnit::Milliseconds, fs / 1e3);
                 }
             }
             None => {}
@@ -1070,16 +1094,19 @@ fn csv_err(path: &Path, offset: u64, too_long: Option<u64>, e: csv::Error) -> Si
         csv::ErrorKind::UnequalLengths {
             expected_len, len, ..
         } => SignalError::BadCsv {
+            hint: None,
             path: path.into(),
             line,
             detail: format!("{len} fields where the header has {expected_len}"),
         },
         csv::ErrorKind::Utf8 { .. } => SignalError::BadCsv {
+            hint: None,
             path: path.into(),
             line,
             detail: "not UTF-8 text".into(),
         },
         other => SignalError::BadCsv {
+            hint: None,
             path: path.into(),
             line,
             detail: excerpt(&format!("{other:?}")),
@@ -1087,7 +1114,7 @@ fn csv_err(path: &Path, offset: u64, too_long: Option<u64>, e: csv::Error) -> Si
     }
 }
 
-impl SignalSource for CsvSource {
+impl<R: Read + Send> Decoder for CsvSource<R> {
     fn info(&self) -> &SignalInfo {
         &self.info
     }
@@ -1100,13 +1127,10 @@ impl SignalSource for CsvSource {
         // Rows read ahead at open (time steps already checked).
         while n < max && self.ahead_pos < self.ahead.len() {
             let r = &self.ahead[self.ahead_pos..self.ahead_pos + stride];
-            for k in 0..c {
-                out[n * c + k] = r[3 + k];
-                self.stats.push(k, r[3 + k]);
-            }
+            out[n * c..(n + 1) * c].copy_from_slice(&r[3..]);
             self.ahead_pos += stride;
             n += 1;
-            self.stats.frames += 1;
+            self.rows += 1;
         }
         if self.ahead_pos >= self.ahead.len() && !self.ahead.is_empty() {
             // Free the look-ahead buffer once it is drained.
@@ -1119,10 +1143,10 @@ impl SignalSource for CsvSource {
         res
     }
 
-    fn finish(&mut self) -> SignalReport {
-        let mut warnings = self.info.warnings.clone();
+    fn end_warnings(&mut self, frames: u64) -> Vec<SignalWarning> {
+        let mut warnings = Vec::new();
         if self.rate_from_time
-            && self.stats.frames > LOOKAHEAD_ROWS as u64
+            && frames > LOOKAHEAD_ROWS as u64
             && let Some((overall, _)) = self.fit_rate()
         {
             let nominal = self.info.sample_rate_hz;
@@ -1133,11 +1157,11 @@ impl SignalSource for CsvSource {
                 });
             }
         }
-        self.stats.report(self.info.sample_rate_hz, warnings)
+        warnings
     }
 }
 
-impl CsvSource {
+impl<R: Read + Send> CsvSource<R> {
     /// Reads rows straight from the file into `out[n * c ..]` until `max` frames.
     fn stream_rows(
         &mut self,
@@ -1163,13 +1187,10 @@ impl CsvSource {
             let (line, t, q) = (r[0] as u64, r[1], r[2]);
             self.check_step(line, self.prev_time, t, q)?;
             self.prev_time = Some((t, q));
-            self.note_time(self.stats.frames, t, q);
+            self.note_time(self.rows, t, q);
         }
-        for (k, o) in out.iter_mut().enumerate() {
-            *o = r[3 + k];
-            self.stats.push(k, *o);
-        }
-        self.stats.frames += 1;
+        out.copy_from_slice(&r[3..]);
+        self.rows += 1;
         Ok(())
     }
 }
@@ -1177,12 +1198,12 @@ impl CsvSource {
 #[cfg(test)]
 mod tests {
     use crate::testutil::*;
-    use crate::{ReadOptions, SignalError, SignalWarning, Units, open, read_file};
+    use crate::{Hint, ReadOptions, SignalError, SignalWarning, Units, open, read_file};
 
     fn rd(text: &str) -> Result<crate::Signal, SignalError> {
         let d = tempfile::tempdir().unwrap();
         let p = file(d.path(), "a.csv", text);
-        read_file(&p, &ReadOptions::default())
+        read_file(&p, &iso_opts())
     }
 
     #[test]
@@ -1229,7 +1250,7 @@ mod tests {
         let p = file(d.path(), "n.csv", "z\n1\n2\n3\n");
         let e = open(&p, &ReadOptions::default()).err().unwrap();
         assert!(matches!(e, SignalError::NoSampleRate { .. }));
-        assert!(e.to_string().contains("--fs"), "{e}");
+        assert_eq!(e.hint(), Some(Hint::SampleRate), "{e}");
         let o = ReadOptions {
             sample_rate_hz: Some(12_800.0),
             ..ReadOptions::default()
@@ -1449,7 +1470,8 @@ mod tests {
         }
         let e = rd(&s).err().unwrap();
         assert!(matches!(e, SignalError::SampleRateTooHigh { .. }), "{e}");
-        assert!(e.to_string().contains("--time-unit s"), "{e}");
+        assert!(e.to_string().contains("try the time unit s"), "{e}");
+        assert_eq!(e.hint(), Some(Hint::TimeUnit), "{e}");
         let o = ReadOptions {
             time_unit: Some(crate::TimeUnit::Seconds),
             ..ReadOptions::default()
@@ -1486,7 +1508,7 @@ mod tests {
         let m = e.to_string();
         assert!(matches!(e, SignalError::SampleRateTooLow { .. }), "{m}");
         assert!(
-            m.contains("10 Hz") && m.contains("try --time-unit ms"),
+            m.contains("10 Hz") && m.contains("try the time unit ms"),
             "{m}"
         );
         let o = ReadOptions {
@@ -1613,7 +1635,7 @@ mod tests {
             assert_eq!(sig.info.sample_rate_hz, 10_000.0, "{head}");
         }
         let e = rd("time [h],z\n0,1\n1,2\n").err().unwrap();
-        assert!(e.to_string().contains("--time-unit"), "{e}");
+        assert_eq!(e.hint(), Some(Hint::TimeUnit), "{e}");
     }
 
     #[test]
@@ -1668,7 +1690,7 @@ mod tests {
         assert_eq!(sig.info.sample_rate_hz, 10_000.0);
         // A decimal comma after decimal points, or a '.' thousands separator: errors that say so.
         let e = rd("t;z\n0.0000;1\n0.0001;1,5\n").err().unwrap();
-        assert!(e.to_string().contains("--decimal-comma"), "{e}");
+        assert_eq!(e.hint(), Some(Hint::DecimalComma), "{e}");
         let e = rd("t;z\n0,0000;1\n0,0001;1.500,5\n").err().unwrap();
         assert!(e.to_string().contains("thousands"), "{e}");
         let e = rd_opts(
@@ -1680,7 +1702,7 @@ mod tests {
         )
         .err()
         .unwrap();
-        assert!(e.to_string().contains("--time-col"), "{e}");
+        assert_eq!(e.hint(), Some(Hint::TimeColumn), "{e}");
     }
 
     #[test]

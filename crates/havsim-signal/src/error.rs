@@ -42,6 +42,8 @@ pub enum SignalError {
         path: PathBuf,
         /// What exactly is empty ("0 bytes", "no data rows", ...).
         what: String,
+        /// The option that helps, if one does (a single CSV row: the sample rate).
+        hint: Option<Hint>,
     },
 
     /// The content is neither a RIFF/WAVE file nor a CSV text file.
@@ -85,7 +87,7 @@ pub enum SignalError {
     },
 
     /// Integer samples have no physical unit: a scale is required.
-    #[error("{} holds {bits}-bit integer samples, which carry no physical unit: pass --scale A (`scale` in a scenario), the acceleration at integer full scale (in m/s², or in g with --units g), from the logger's calibration sheet; havsim never guesses a default", path.display())]
+    #[error("{} holds {bits}-bit integer samples, which carry no physical unit: give the scale, the acceleration at integer full scale (in m/s², or in g with the units set to g), from the logger's calibration sheet; havsim never guesses a default", path.display())]
     MissingScale {
         /// The file.
         path: PathBuf,
@@ -105,7 +107,7 @@ pub enum SignalError {
     },
 
     /// A CSV cell that is not a number.
-    #[error("{}: line {line}, column \"{column}\": {text:?} is not a number; {hint}", path.display())]
+    #[error("{}: line {line}, column \"{column}\": {text:?} is not a number; {advice}", path.display())]
     NotANumber {
         /// The file.
         path: PathBuf,
@@ -115,8 +117,10 @@ pub enum SignalError {
         column: String,
         /// The offending text (an excerpt of at most 60 characters, control characters escaped).
         text: String,
-        /// What to do.
-        hint: String,
+        /// What to do, in words.
+        advice: String,
+        /// The option that helps, if one does.
+        hint: Option<Hint>,
     },
 
     /// A structural CSV problem (wrong number of fields, bad quoting, invalid UTF-8 header ...).
@@ -128,10 +132,12 @@ pub enum SignalError {
         line: Option<u64>,
         /// What is wrong.
         detail: String,
+        /// The option that helps, if one does (the time column, its unit).
+        hint: Option<Hint>,
     },
 
     /// The sample rate cannot be determined for a CSV file.
-    #[error("{} has no time column (time, time_s, t, time_ms) and no sample rate: add a time column, a comment line `# sample_rate_hz = 20000` before the header, or pass --fs HZ (`sample_rate_hz` in a scenario)", path.display())]
+    #[error("{} has no time column (time, time_s, t, time_ms) and no sample rate: add a time column, a comment line `# sample_rate_hz = 20000` before the header, or give the sample rate", path.display())]
     NoSampleRate {
         /// The file.
         path: PathBuf,
@@ -165,22 +171,26 @@ pub enum SignalError {
         tolerance_s: f64,
     },
 
-    /// The sample rate is too low for the W_h weighting.
+    /// The sample rate is below the caller's floor ([`crate::Limits`]).
     #[error(
-        "{source_name}: sample rate {sample_rate_hz} Hz is too low: W_h extends to 1.26 kHz (band limit f2 = 1258.9 Hz), which needs at least 2500 Hz (10 kHz or more recommended); {hint}"
+        "{source_name}: sample rate {sample_rate_hz} Hz is too low: {reason}, which needs at least {min_hz} Hz (10 kHz or more recommended); {advice}"
     )]
     SampleRateTooLow {
         /// The file or synthetic source.
         source_name: String,
         /// The rate found, Hz.
         sample_rate_hz: f64,
-        /// What to do ("record again at a higher rate", or "is the time column in ms? ...").
-        hint: String,
+        /// The floor, Hz.
+        min_hz: f64,
+        /// Why the floor ("W_h extends to 1.26 kHz ...").
+        reason: String,
+        /// What to do.
+        advice: RateAdvice,
     },
 
     /// The sample rate is above 1 MHz: a unit mistake, not a vibration logger.
     #[error(
-        "{source_name}: sample rate {sample_rate_hz} Hz is above 1 MHz, far beyond any hand-arm vibration logger; {hint}"
+        "{source_name}: sample rate {sample_rate_hz} Hz is above 1 MHz, far beyond any hand-arm vibration logger; {advice}"
     )]
     SampleRateTooHigh {
         /// The file or synthetic source.
@@ -188,17 +198,17 @@ pub enum SignalError {
         /// The rate found, Hz.
         sample_rate_hz: f64,
         /// Which unit mistake is likely and how to fix it.
-        hint: String,
+        advice: RateAdvice,
     },
 
     /// A stated sample rate (option, comment) contradicts the CSV time column.
-    #[error("{}: the sample rate {stated_hz} Hz from {stated_from} contradicts the time column, which implies {time_hz:.6} Hz ({detail}); they must agree within 0.1 %: remove the wrong one (a CSV with a time column needs no --fs)", path.display())]
+    #[error("{}: the sample rate {stated_hz} Hz from {stated_from} contradicts the time column, which implies {time_hz:.6} Hz ({detail}); they must agree within 0.1 %: remove the wrong one (a CSV with a time column needs no sample rate given)", path.display())]
     RateContradiction {
         /// The file.
         path: PathBuf,
         /// The stated rate, Hz.
         stated_hz: f64,
-        /// Where it was stated ("--fs", "the `# sample_rate_hz` comment").
+        /// Where it was stated ("the sample-rate option", "the `# sample_rate_hz` comment").
         stated_from: String,
         /// The rate the time column implies, Hz.
         time_hz: f64,
@@ -207,7 +217,7 @@ pub enum SignalError {
     },
 
     /// A unit in the CSV header contradicts the unit given in the options.
-    #[error("{}: column \"{column}\" is in {header_unit} by its header, but {option} says {option_unit}; remove the option or correct the header", path.display())]
+    #[error("{}: column \"{column}\" is in {header_unit} by its header, but {} says {option_unit}; remove the option or correct the header", path.display(), hint.option_words())]
     UnitsContradiction {
         /// The file.
         path: PathBuf,
@@ -215,10 +225,10 @@ pub enum SignalError {
         column: String,
         /// The unit in the header.
         header_unit: String,
-        /// The option ("--units (`units` in a scenario)", "--time-unit").
-        option: String,
         /// The unit in the options.
         option_unit: String,
+        /// The option ([`Hint::Units`], [`Hint::TimeUnit`]).
+        hint: Hint,
     },
 
     /// A requested channel does not exist.
@@ -243,6 +253,8 @@ pub enum SignalError {
         value: String,
         /// What is expected.
         expected: String,
+        /// The option, for a front end to name, when it is a reader option.
+        hint: Option<Hint>,
     },
 
     /// A bad call of the API (e.g. a buffer too small for one frame).
@@ -261,6 +273,155 @@ pub enum SignalError {
         /// What went wrong.
         detail: String,
     },
+}
+
+impl SignalError {
+    /// The reader option that fixes this error, if one does: a front end names it as its own
+    /// flag or key (messages never name command-line flags).
+    pub fn hint(&self) -> Option<Hint> {
+        match self {
+            SignalError::MissingScale { .. } => Some(Hint::Scale),
+            SignalError::NoSampleRate { .. } | SignalError::RateContradiction { .. } => {
+                Some(Hint::SampleRate)
+            }
+            SignalError::UnitsContradiction { hint, .. } => Some(*hint),
+            SignalError::Empty { hint, .. }
+            | SignalError::NotANumber { hint, .. }
+            | SignalError::BadCsv { hint, .. }
+            | SignalError::InvalidOption { hint, .. } => *hint,
+            SignalError::SampleRateTooLow { advice, .. }
+            | SignalError::SampleRateTooHigh { advice, .. } => advice.hint(),
+            SignalError::NoSuchChannel { .. } => Some(Hint::Channel),
+            _ => None,
+        }
+    }
+}
+
+/// A reader option that fixes an error ([`SignalError::hint`]). The library's messages say
+/// what to do in words; a front end adds its own name for the option (a flag, a scenario key).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Hint {
+    /// [`crate::ReadOptions::scale`]: the acceleration at integer full scale.
+    Scale,
+    /// [`crate::ReadOptions::units`]: the acceleration unit.
+    Units,
+    /// [`crate::ReadOptions::sample_rate_hz`]: the sample rate, Hz.
+    SampleRate,
+    /// [`crate::ReadOptions::time_column`]: which CSV column is time.
+    TimeColumn,
+    /// [`crate::ReadOptions::time_unit`]: the unit of the CSV time column.
+    TimeUnit,
+    /// [`crate::ReadOptions::decimal_comma`]: CSV numbers with a decimal comma.
+    DecimalComma,
+    /// [`crate::ReadOptions::channel`]: the drive channel.
+    Channel,
+    /// [`crate::ReadOptions::axis_factor`]: the single-axis factor.
+    AxisFactor,
+}
+
+impl Hint {
+    /// The option named in words ("the units option").
+    pub fn option_words(self) -> &'static str {
+        match self {
+            Hint::Scale => "the scale option",
+            Hint::Units => "the units option",
+            Hint::SampleRate => "the sample-rate option",
+            Hint::TimeColumn => "the time-column option",
+            Hint::TimeUnit => "the time-unit option",
+            Hint::DecimalComma => "the decimal-comma option",
+            Hint::Channel => "the channel option",
+            Hint::AxisFactor => "the axis-factor option",
+        }
+    }
+
+    /// What to do, in words, for messages without a front end.
+    pub fn sentence(self) -> &'static str {
+        match self {
+            Hint::Scale => "give the scale: the acceleration at integer full scale",
+            Hint::Units => "give the acceleration unit (m/s², g or mm/s²)",
+            Hint::SampleRate => "give the sample rate in Hz",
+            Hint::TimeColumn => "choose the time column by name or number",
+            Hint::TimeUnit => "give the unit of the time column (s, ms or us)",
+            Hint::DecimalComma => "read the numbers with a decimal comma",
+            Hint::Channel => "choose the drive channel by name or number",
+            Hint::AxisFactor => "give an axis factor in the allowed range",
+        }
+    }
+}
+
+impl fmt::Display for Hint {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.sentence())
+    }
+}
+
+/// What to do about a sample rate out of range, part of the message.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum RateAdvice {
+    /// Too low from a header or the options: record again.
+    RecordFaster,
+    /// Too high from a WAV header or the options.
+    CheckRate,
+    /// Too high from a CSV's stated rate.
+    CheckStatedRate,
+    /// The time column is probably in another unit: reading it in `unit` gives `gives_hz`.
+    TimeUnit {
+        /// The unit the column is read in now.
+        now: Option<crate::TimeUnit>,
+        /// The unit that would give a plausible rate.
+        unit: crate::TimeUnit,
+        /// The rate that would give, Hz.
+        gives_hz: f64,
+    },
+}
+
+impl RateAdvice {
+    /// The option that helps, if one does.
+    pub fn hint(self) -> Option<Hint> {
+        match self {
+            RateAdvice::RecordFaster => None,
+            RateAdvice::CheckRate | RateAdvice::CheckStatedRate => Some(Hint::SampleRate),
+            RateAdvice::TimeUnit { .. } => Some(Hint::TimeUnit),
+        }
+    }
+}
+
+impl fmt::Display for RateAdvice {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        use crate::TimeUnit as T;
+        match *self {
+            RateAdvice::RecordFaster => f.write_str("record again at a higher rate"),
+            RateAdvice::CheckRate => f.write_str(
+                "check where the rate comes from (a given rate is in Hz; a WAV header this fast is corrupt or not a vibration recording)",
+            ),
+            RateAdvice::CheckStatedRate => {
+                f.write_str("check the rate: a given rate and `# sample_rate_hz` are in Hz")
+            }
+            RateAdvice::TimeUnit {
+                now,
+                unit,
+                gives_hz,
+            } => {
+                let what = match (now, unit) {
+                    (Some(T::Milliseconds), T::Seconds) => {
+                        "is the time column in seconds though headed in ms (e.g. time_ms)?"
+                    }
+                    (Some(T::Microseconds), T::Seconds) => {
+                        "is the time column in seconds though headed in us?"
+                    }
+                    (Some(T::Microseconds), T::Milliseconds) => {
+                        "is the time column in ms though headed in us?"
+                    }
+                    (_, T::Milliseconds) => "is the time column in ms?",
+                    (_, T::Microseconds) => "is the time column in us?",
+                    (_, T::Seconds) => "is the time column in seconds?",
+                };
+                write!(f, "{what} try the time unit {unit} (that gives {gives_hz} Hz)")
+            }
+        }
+    }
 }
 
 /// A condition that does not stop reading but that the user should know about.
@@ -339,7 +500,7 @@ impl fmt::Display for SignalWarning {
             ),
             SignalWarning::HighSampleRate { sample_rate_hz } => write!(
                 f,
-                "sample rate {sample_rate_hz} Hz is above 100 kHz, unusual for hand-arm vibration loggers: check the time unit (seconds / ms / us) or --fs"
+                "sample rate {sample_rate_hz} Hz is above 100 kHz, unusual for hand-arm vibration loggers: check the time unit (seconds / ms / us) or the given sample rate"
             ),
             SignalWarning::Other(s) => f.write_str(s),
         }

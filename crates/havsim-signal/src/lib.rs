@@ -2,8 +2,14 @@
 //!
 //! Tool-handle acceleration signals for havsim: streaming readers for WAV and CSV recordings
 //! (with the checks an occupational hygienist needs: units, scale, sample rate, clipping, DC
-//! offset, NaN, truncation), synthetic tool profiles ([`synth`]) and atomic writers
-//! ([`mod@write`]).
+//! offset, NaN, truncation) and atomic writers ([`mod@write`]). It depends on no other havsim
+//! crate: the limits of the analysis (lowest sample rate, axis-factor range) are the caller's
+//! ([`Limits`]), and errors name the option that fixes them ([`SignalError::hint`]) in words,
+//! never as a command-line flag. Synthetic tool profiles live in `havsim-synth`.
+//!
+//! Readers are [`Decoder`]s over any byte stream ([`open_reader`], [`WavSource::from_reader`],
+//! [`CsvSource::from_reader`]; [`open`] opens a path once, `-` for stdin); [`Checked`] adds the
+//! checks every source shares (non-finite values, clipping, statistics, DC offset).
 //!
 //! Everything is a [`SignalSource`]: the simulator pulls interleaved frames, in m/s², block by
 //! block, so memory never grows with the length of a recording (an 8-hour shift at 20 kHz is
@@ -24,15 +30,14 @@
 //! # Ok::<(), havsim_signal::SignalError>(())
 //! ```
 //!
-//! Formats, options, thresholds and the synthetic profiles are described in `docs/signals.md`.
+//! Formats, options and thresholds are described in `docs/signals.md`.
 
 #![warn(missing_docs)]
 
+mod checked;
 mod csv_in;
-mod dsp;
 mod error;
 mod stats;
-pub mod synth;
 #[cfg(test)]
 mod testutil;
 mod wav;
@@ -43,12 +48,12 @@ use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
+pub use checked::{Checked, Decoder};
 pub use csv_in::CsvSource;
-pub use dsp::tone_amplitude;
-pub use error::{SignalError, SignalWarning};
+pub use error::{Hint, RateAdvice, SignalError, SignalWarning};
 pub use stats::{
     ChannelStats, DC_OFFSET_FRACTION_OF_RMS, DC_OFFSET_MIN_MS2, HIGH_SAMPLE_RATE_HZ,
-    MAX_SAMPLE_RATE_HZ, MIN_SAMPLE_RATE_HZ, RECOMMENDED_SAMPLE_RATE_HZ, SignalReport,
+    MAX_SAMPLE_RATE_HZ, RECOMMENDED_SAMPLE_RATE_HZ, SignalReport, check_sample_rate,
 };
 pub use wav::WavSource;
 
@@ -214,6 +219,7 @@ impl FromStr for Units {
     /// Accepts `m/s2`, `m/s^2`, `m/s²`, `ms2`, `ms-2`, `mps2`, `g` and `mm/s2` (case-insensitive).
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         Units::parse_unit(s).ok_or_else(|| SignalError::InvalidOption {
+            hint: Some(Hint::Units),
             name: "units".into(),
             value: excerpt(s),
             expected: "m/s2, g or mm/s2".into(),
@@ -292,6 +298,7 @@ impl FromStr for TimeUnit {
     type Err = SignalError;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         TimeUnit::parse_unit(s).ok_or_else(|| SignalError::InvalidOption {
+            hint: Some(Hint::TimeUnit),
             name: "time unit".into(),
             value: excerpt(s),
             expected: "s, ms or us".into(),
@@ -329,6 +336,35 @@ pub struct ReadOptions {
     /// CSV numbers use a decimal comma (`0,5`). Without it, a decimal comma is recognised when
     /// the delimiter is `;` or tab.
     pub decimal_comma: bool,
+    /// What the analysis downstream accepts (lowest sample rate, axis-factor range): set by the
+    /// caller, who knows the weighting; the default accepts any positive rate.
+    pub limits: Limits,
+}
+
+/// Limits that come from the analysis, not from the file formats: the caller sets them (havsim
+/// passes the ISO 5349 values of `havsim_iso::bands`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Limits {
+    /// Lowest sample rate accepted, Hz.
+    pub min_sample_rate_hz: f64,
+    /// Why, quoted in the error: "W_h extends to 1.26 kHz (band limit f2 = 1258.9 Hz)".
+    pub min_sample_rate_reason: String,
+    /// Accepted factors to estimate a_hv from a single axis.
+    pub axis_factor: std::ops::RangeInclusive<f64>,
+    /// Who says so, quoted in the error: "ISO 5349-2".
+    pub axis_factor_authority: String,
+}
+
+impl Default for Limits {
+    /// Any positive, finite sample rate; any axis factor of at least 1.
+    fn default() -> Self {
+        Limits {
+            min_sample_rate_hz: 0.0,
+            min_sample_rate_reason: "a sample rate must be positive".into(),
+            axis_factor: 1.0..=f64::MAX,
+            axis_factor_authority: "a vector sum".into(),
+        }
+    }
 }
 
 impl Default for ReadOptions {
@@ -342,6 +378,7 @@ impl Default for ReadOptions {
             time_column: None,
             time_unit: None,
             decimal_comma: false,
+            limits: Limits::default(),
         }
     }
 }
@@ -349,17 +386,25 @@ impl Default for ReadOptions {
 impl ReadOptions {
     /// Validates the numeric options.
     pub fn validate(&self) -> Result<(), SignalError> {
-        if !havsim_iso::AXIS_FACTOR_RANGE.contains(&self.axis_factor) {
+        let range = &self.limits.axis_factor;
+        if !range.contains(&self.axis_factor) {
             return Err(SignalError::InvalidOption {
+                hint: Some(Hint::AxisFactor),
                 name: "axis factor".into(),
                 value: self.axis_factor.to_string(),
-                expected: "ISO 5349-2 allows 1.0 to 1.7 to estimate a_hv from one axis".into(),
+                expected: format!(
+                    "{} allows {:?} to {:?} to estimate a_hv from one axis",
+                    self.limits.axis_factor_authority,
+                    range.start(),
+                    range.end()
+                ),
             });
         }
         if let Some(s) = self.scale
             && !(s.is_finite() && s > 0.0)
         {
             return Err(SignalError::InvalidOption {
+                hint: Some(Hint::Scale),
                 name: "scale".into(),
                 value: s.to_string(),
                 expected: "a positive acceleration at full scale".into(),
@@ -368,6 +413,7 @@ impl ReadOptions {
         if let Some(fs) = self.sample_rate_hz {
             if !(fs.is_finite() && fs > 0.0) {
                 return Err(SignalError::InvalidOption {
+                    hint: Some(Hint::SampleRate),
                     name: "sample rate".into(),
                     value: fs.to_string(),
                     expected: "a positive rate in Hz".into(),
@@ -375,9 +421,12 @@ impl ReadOptions {
             }
             if fs > MAX_SAMPLE_RATE_HZ {
                 return Err(SignalError::InvalidOption {
+                    hint: Some(Hint::SampleRate),
                     name: "sample rate".into(),
                     value: format!("{fs} Hz"),
-                    expected: "at most 1 MHz; give the rate in Hz (20 kHz is --fs 20000, not a value in mHz)".into(),
+                    expected:
+                        "at most 1 MHz; give the rate in Hz (20 kHz is 20000, not a value in mHz)"
+                            .into(),
                 });
             }
         }
@@ -385,33 +434,68 @@ impl ReadOptions {
     }
 }
 
-/// The byte stream a reader takes: the file (or stdin), opened once, so FIFOs and pipes work.
-pub(crate) type Input = std::io::Chain<std::io::Cursor<Vec<u8>>, Box<dyn Read + Send>>;
+/// The byte stream a reader takes by default: a file or stdin, opened once.
+pub type Input = Box<dyn Read + Send>;
 
-/// Opens `path` once (`-` is stdin) and reads up to 512 bytes to sniff the format; the bytes
-/// read are put back in front of the stream.
-pub(crate) fn open_input(path: &Path) -> Result<(Vec<u8>, Input), SignalError> {
-    let mut f: Box<dyn Read + Send> = if path.as_os_str() == "-" {
-        Box::new(std::io::stdin())
+/// The name stdin is given in messages.
+pub const STDIN_NAME: &str = "<stdin>";
+
+/// Opens `path` once (`-` is stdin), reads up to 512 bytes to sniff the format and puts them
+/// back in front of the stream. Returns the name for messages, the bytes and the stream.
+pub(crate) fn open_input(path: &Path) -> Result<(String, Vec<u8>, Input), SignalError> {
+    let (name, f): (String, Input) = if path.as_os_str() == "-" {
+        (STDIN_NAME.into(), Box::new(std::io::stdin()))
     } else {
-        Box::new(File::open(path).map_err(|e| io_err(path, e))?)
+        let f = File::open(path).map_err(|e| io_err(path, e))?;
+        (path.display().to_string(), Box::new(f))
     };
+    sniff(name, f)
+}
+
+fn sniff<R: Read + Send + 'static>(
+    name: String,
+    mut f: R,
+) -> Result<(String, Vec<u8>, Input), SignalError> {
     let mut head = vec![0u8; 512];
-    let n = read_up_to(&mut f, &mut head).map_err(|e| io_err(path, e))?;
+    let n = read_up_to(&mut f, &mut head).map_err(|e| io_err(Path::new(&name), e))?;
     head.truncate(n);
-    let input = std::io::Cursor::new(head.clone()).chain(f);
-    Ok((head, input))
+    let input: Input = Box::new(std::io::Cursor::new(head.clone()).chain(f));
+    Ok((name, head, input))
 }
 
 /// Opens a recording as a streaming [`SignalSource`]: WAV when the content starts with a
 /// RIFF/WAVE header, CSV when it is text. A `.wav` name with other content is an error, as is
-/// binary content. The path `-` is stdin. The file is opened once (pipes and FIFOs work).
+/// binary content. The path `-` is stdin (named `<stdin>` in messages). The file is opened
+/// once (pipes and FIFOs work).
 pub fn open(path: &Path, opts: &ReadOptions) -> Result<Box<dyn SignalSource>, SignalError> {
     opts.validate()?;
-    let (head, input) = open_input(path)?;
+    let (name, head, input) = open_input(path)?;
+    dispatch(&name, head, input, opts)
+}
+
+/// As [`open`], over any byte stream (a `Cursor` in tests, a socket ...): `name` names it in
+/// messages, and its extension (`.wav`) is taken into account as a file name's would be.
+pub fn open_reader<R: Read + Send + 'static>(
+    name: &str,
+    reader: R,
+    opts: &ReadOptions,
+) -> Result<Box<dyn SignalSource>, SignalError> {
+    opts.validate()?;
+    let (name, head, input) = sniff(name.to_string(), reader)?;
+    dispatch(&name, head, input, opts)
+}
+
+fn dispatch(
+    name: &str,
+    head: Vec<u8>,
+    input: Input,
+    opts: &ReadOptions,
+) -> Result<Box<dyn SignalSource>, SignalError> {
+    let path = Path::new(name);
     let n = head.len();
     if n == 0 {
         return Err(SignalError::Empty {
+            hint: None,
             path: path.into(),
             what: "0 bytes".into(),
         });
@@ -422,7 +506,8 @@ pub fn open(path: &Path, opts: &ReadOptions) -> Result<Box<dyn SignalSource>, Si
         .map(|e| e.to_ascii_lowercase())
         .unwrap_or_default();
     if head.starts_with(b"RIFF") || head.starts_with(b"RF64") || head.starts_with(b"RIFX") {
-        return Ok(Box::new(WavSource::from_input(path, input, opts)?));
+        let wav = WavSource::from_reader(name, input, opts)?;
+        return Ok(Box::new(Checked::new(wav)));
     }
     if ext == "wav" || ext == "wave" {
         return Err(SignalError::BadWav {
@@ -442,7 +527,8 @@ pub fn open(path: &Path, opts: &ReadOptions) -> Result<Box<dyn SignalSource>, Si
         });
     }
     if looks_like_text(&head) {
-        return Ok(Box::new(CsvSource::from_input(path, input, opts)?));
+        let csv = CsvSource::from_reader(name, input, opts)?;
+        return Ok(Box::new(Checked::new(csv)));
     }
     Err(SignalError::UnknownFormat {
         path: path.into(),
@@ -611,7 +697,7 @@ pub(crate) fn choose_channels(
             } else {
                 let i = names.len() - 1;
                 notes.push(format!(
-                    "drive channel {} \"{}\": the last channel, z by convention; choose another with --channel",
+                    "drive channel {} \"{}\": the last channel, z by convention; choose another drive channel if that is wrong",
                     i + 1,
                     names[i]
                 ));
@@ -682,16 +768,20 @@ pub fn read_file(path: &Path, opts: &ReadOptions) -> Result<Signal, SignalError>
 
 /// A [`SignalSource`] over frames already in memory (tests, and signals computed elsewhere).
 #[derive(Debug, Clone)]
-pub struct MemorySource {
+pub struct MemorySource(Checked<MemoryFrames>);
+
+/// The frames of a [`MemorySource`].
+#[derive(Debug, Clone)]
+struct MemoryFrames {
     info: SignalInfo,
     data: Vec<f64>,
     pos: usize,
-    stats: stats::Stats,
 }
 
 impl MemorySource {
     /// A source over `data` (interleaved, m/s²) described by `info`. Errors when `data` is not a
-    /// whole number of frames, holds a non-finite value, or the sample rate is below 2500 Hz.
+    /// whole number of frames, holds a non-finite value, or the sample rate is not positive or
+    /// above 1 MHz (the analysis' floor is the caller's: it is not known here).
     pub fn new(mut info: SignalInfo, data: Vec<f64>) -> Result<Self, SignalError> {
         let c = info.channels();
         if c == 0 || !data.len().is_multiple_of(c) {
@@ -700,8 +790,13 @@ impl MemorySource {
                 data.len()
             )));
         }
-        if let Some(w) = stats::check_sample_rate(&info.source, info.sample_rate_hz)?
-            && !info.warnings.contains(&w)
+        if let Some(w) = check_sample_rate(
+            &info.source,
+            info.sample_rate_hz,
+            &Limits::default(),
+            RateAdvice::RecordFaster,
+            RateAdvice::CheckRate,
+        )? && !info.warnings.contains(&w)
         {
             info.warnings.push(w);
         }
@@ -718,13 +813,11 @@ impl MemorySource {
             });
         }
         info.frames = Some((data.len() / c) as u64);
-        let stats = stats::Stats::new(&info.channel_names);
-        Ok(MemorySource {
+        Ok(MemorySource(Checked::new(MemoryFrames {
             info,
             data,
             pos: 0,
-            stats,
-        })
+        })))
     }
 
     /// A one-channel source named `name` ("z") at `sample_rate_hz`.
@@ -753,7 +846,7 @@ impl MemorySource {
     }
 }
 
-impl SignalSource for MemorySource {
+impl Decoder for MemoryFrames {
     fn info(&self) -> &SignalInfo {
         &self.info
     }
@@ -761,21 +854,24 @@ impl SignalSource for MemorySource {
     fn read_frames(&mut self, out: &mut [f64]) -> Result<usize, SignalError> {
         let c = self.info.channels();
         let max = frames_fit(out.len(), c)?;
-        let left = (self.data.len() - self.pos) / c;
-        let n = max.min(left);
-        let src = &self.data[self.pos..self.pos + n * c];
-        out[..n * c].copy_from_slice(src);
-        for (i, &x) in src.iter().enumerate() {
-            self.stats.push(i % c, x);
-        }
+        let n = max.min((self.data.len() - self.pos) / c);
+        out[..n * c].copy_from_slice(&self.data[self.pos..self.pos + n * c]);
         self.pos += n * c;
-        self.stats.frames += n as u64;
         Ok(n)
+    }
+}
+
+impl SignalSource for MemorySource {
+    fn info(&self) -> &SignalInfo {
+        self.0.info()
+    }
+
+    fn read_frames(&mut self, out: &mut [f64]) -> Result<usize, SignalError> {
+        self.0.read_frames(out)
     }
 
     fn finish(&mut self) -> SignalReport {
-        self.stats
-            .report(self.info.sample_rate_hz, self.info.warnings.clone())
+        self.0.finish()
     }
 }
 

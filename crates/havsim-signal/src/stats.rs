@@ -1,13 +1,11 @@
 //! Running per-channel statistics and the end-of-stream report.
 
-use crate::error::SignalWarning;
+use crate::error::{RateAdvice, SignalWarning};
 
 /// DC offset rule: warn when |mean| exceeds this fraction of the channel's r.m.s. ...
 pub const DC_OFFSET_FRACTION_OF_RMS: f64 = 0.10;
 /// ... and also exceeds this absolute value, m/s².
 pub const DC_OFFSET_MIN_MS2: f64 = 0.5;
-/// Sample rates below this are an error, Hz (havsim-iso's floor).
-pub use havsim_iso::bands::MIN_SAMPLE_RATE_HZ;
 /// Sample rates below this give a warning, Hz.
 pub const RECOMMENDED_SAMPLE_RATE_HZ: f64 = 10_000.0;
 /// Sample rates above this give a warning, Hz.
@@ -168,39 +166,30 @@ impl Stats {
     }
 }
 
-/// Checks a sample rate: error below [`MIN_SAMPLE_RATE_HZ`] or above [`MAX_SAMPLE_RATE_HZ`],
-/// warning below [`RECOMMENDED_SAMPLE_RATE_HZ`] or above [`HIGH_SAMPLE_RATE_HZ`].
-pub(crate) fn check_sample_rate(
+/// Checks a sample rate: error below `limits.min_sample_rate_hz` (or not positive and finite)
+/// or above [`MAX_SAMPLE_RATE_HZ`], warning below [`RECOMMENDED_SAMPLE_RATE_HZ`] or above
+/// [`HIGH_SAMPLE_RATE_HZ`]. `low` and `high` are the advice given with each error.
+pub fn check_sample_rate(
     source_name: &str,
     fs: f64,
-) -> Result<Option<SignalWarning>, crate::SignalError> {
-    check_sample_rate_hint(
-        source_name,
-        fs,
-        "record again at a higher rate",
-        "check where the rate comes from (--fs is in Hz; a WAV header this fast is corrupt or not a vibration recording)",
-    )
-}
-
-/// [`check_sample_rate`] with the hints to give when the rate is too low or too high.
-pub(crate) fn check_sample_rate_hint(
-    source_name: &str,
-    fs: f64,
-    low_hint: &str,
-    high_hint: &str,
+    limits: &crate::Limits,
+    low: RateAdvice,
+    high: RateAdvice,
 ) -> Result<Option<SignalWarning>, crate::SignalError> {
     if fs.is_finite() && fs > MAX_SAMPLE_RATE_HZ {
         return Err(crate::SignalError::SampleRateTooHigh {
             source_name: source_name.to_string(),
             sample_rate_hz: fs,
-            hint: high_hint.to_string(),
+            advice: high,
         });
     }
-    if !fs.is_finite() || fs < MIN_SAMPLE_RATE_HZ {
+    if !(fs.is_finite() && fs > 0.0) || fs < limits.min_sample_rate_hz {
         return Err(crate::SignalError::SampleRateTooLow {
             source_name: source_name.to_string(),
             sample_rate_hz: fs,
-            hint: low_hint.to_string(),
+            min_hz: limits.min_sample_rate_hz,
+            reason: limits.min_sample_rate_reason.clone(),
+            advice: low,
         });
     }
     if fs < RECOMMENDED_SAMPLE_RATE_HZ {

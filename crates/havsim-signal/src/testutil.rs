@@ -131,3 +131,21 @@ pub fn ext_wav(
     v.extend(body);
     v
 }
+
+/// The limits havsim passes (havsim_iso::bands; not a dependency of this crate).
+pub fn iso_limits() -> crate::Limits {
+    crate::Limits {
+        min_sample_rate_hz: 2500.0,
+        min_sample_rate_reason: "W_h extends to 1.26 kHz (band limit f2 = 1258.9 Hz)".into(),
+        axis_factor: 1.0..=1.7,
+        axis_factor_authority: "ISO 5349-2".into(),
+    }
+}
+
+/// Default options with [`iso_limits`].
+pub fn iso_opts() -> crate::ReadOptions {
+    crate::ReadOptions {
+        limits: iso_limits(),
+        ..crate::ReadOptions::default()
+    }
+}

@@ -10,11 +10,11 @@
 use std::io::{BufReader, Read};
 use std::path::{Path, PathBuf};
 
-use crate::error::{SignalError, SignalWarning};
-use crate::stats::{Stats, check_sample_rate};
+use crate::checked::{Checked, Decoder};
+use crate::error::{RateAdvice, SignalError, SignalWarning};
+use crate::stats::check_sample_rate;
 use crate::{
-    Input, MAX_CHANNELS, ReadOptions, SignalInfo, SignalReport, SignalSource, Units, UnitsSource,
-    choose_channels, frames_fit,
+    Input, MAX_CHANNELS, ReadOptions, SignalInfo, Units, UnitsSource, choose_channels, frames_fit,
 };
 
 /// A WAV recording read frame by frame with a fixed-size buffer.
@@ -22,10 +22,10 @@ use crate::{
 /// Integer samples are normalised to [−1, 1) (divided by the container's full scale) and
 /// multiplied by the scale (acceleration at full scale) times the unit factor; float samples are
 /// taken in the chosen units. Channel names: 3 channels are `x`, `y`, `z` by convention;
-/// otherwise `ch1` ... (`z` for mono).
-pub struct WavSource {
+/// otherwise `ch1` ... (`z` for mono). A [`Decoder`]: read it through [`Checked`].
+pub struct WavSource<R = Input> {
     path: PathBuf,
-    reader: BufReader<Input>,
+    reader: BufReader<R>,
     info: SignalInfo,
     float: bool,
     /// Bytes per sample (container).
@@ -39,12 +39,13 @@ pub struct WavSource {
     rail_lo: i32,
     channels: usize,
     total_frames: u64,
-    stats: Stats,
+    /// Frames decoded so far.
+    pos: u64,
     /// Raw bytes of one block, allocated on the first read.
     raw: Vec<u8>,
 }
 
-impl std::fmt::Debug for WavSource {
+impl<R> std::fmt::Debug for WavSource<R> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("WavSource")
             .field("info", &self.info)
@@ -122,19 +123,21 @@ fn parse_fmt(path: &Path, b: &[u8]) -> Result<Format, SignalError> {
 }
 
 impl WavSource {
-    /// Opens `path` as a WAV file; see [`ReadOptions`] for channel, units and scale.
-    pub fn open(path: &Path, opts: &ReadOptions) -> Result<Self, SignalError> {
-        let (_, input) = crate::open_input(path)?;
-        WavSource::from_input(path, input, opts)
+    /// Opens `path` (`-`: stdin) as a WAV file, with the checks; see [`ReadOptions`] for
+    /// channel, units and scale.
+    pub fn open(path: &Path, opts: &ReadOptions) -> Result<Checked<Self>, SignalError> {
+        let (name, _, input) = crate::open_input(path)?;
+        Ok(Checked::new(WavSource::from_reader(&name, input, opts)?))
     }
+}
 
-    pub(crate) fn from_input(
-        path: &Path,
-        input: Input,
-        opts: &ReadOptions,
-    ) -> Result<Self, SignalError> {
+impl<R: Read + Send> WavSource<R> {
+    /// Reads a WAV stream front to back (no seeking: a pipe works); `name` names it in
+    /// messages. Wrap the result in [`Checked`] to read it as a [`crate::SignalSource`].
+    pub fn from_reader(name: &str, input: R, opts: &ReadOptions) -> Result<Self, SignalError> {
         opts.validate()?;
-        let name = path.display().to_string();
+        let path = Path::new(name);
+        let name = name.to_string();
         let mut r = BufReader::with_capacity(1 << 16, input);
         let (fmt, data_len) = read_header(path, &mut r)?;
         let bad = |d: String| SignalError::BadWav {
@@ -198,23 +201,33 @@ impl WavSource {
         let fs = fmt.sample_rate as f64;
         let mut notes = Vec::new();
         if let Some(given) = opts.sample_rate_hz {
-            // A WAV carries its rate; a different --fs would otherwise be ignored unnoticed.
+            // A WAV carries its rate; a different given rate would otherwise be ignored unnoticed.
             if ((given - fs) / fs).abs() > crate::csv_in::RATE_AGREEMENT {
                 return Err(SignalError::InvalidOption {
+                    hint: Some(crate::Hint::SampleRate),
                     name: "sample rate".into(),
-                    value: format!("{given} Hz (--fs, `sample_rate_hz` in a scenario)"),
+                    value: format!("{given} Hz"),
                     expected: format!(
-                        "the {fs} Hz of the WAV header of {name}: a WAV file carries its rate, leave out --fs"
+                        "the {fs} Hz of the WAV header of {name}: a WAV file carries its rate, leave the sample rate out"
                     ),
                 });
             }
-            notes.push(format!("--fs {given} Hz agrees with the WAV header"));
+            notes.push(format!(
+                "the given sample rate {given} Hz agrees with the WAV header"
+            ));
         }
         let mut warnings: Vec<SignalWarning> = Vec::new();
-        warnings.extend(check_sample_rate(&name, fs)?);
+        warnings.extend(check_sample_rate(
+            &name,
+            fs,
+            &opts.limits,
+            RateAdvice::RecordFaster,
+            RateAdvice::CheckRate,
+        )?);
         let total_frames = data_len as u64 / fmt.block_align as u64;
         if total_frames == 0 {
             return Err(SignalError::Empty {
+                hint: None,
                 path: path.into(),
                 what: "the WAV data chunk holds no samples (recording not finalised?)".into(),
             });
@@ -236,7 +249,7 @@ impl WavSource {
                 // WAV stores no unit: a batch-wide --units g meant for integer files would
                 // otherwise multiply m/s² samples by 9.81 unnoticed.
                 warnings.push(SignalWarning::Other(format!(
-                    "32-bit float samples taken in {units} because of --units: a WAV file stores no unit; havsim's own float WAVs are in m/s², so check that this one was exported in {units}"
+                    "32-bit float samples taken in {units} because of the units option: a WAV file stores no unit; havsim's own float WAVs are in m/s², so check that this one was exported in {units}"
                 )));
             }
             s * unit
@@ -270,7 +283,6 @@ impl WavSource {
         };
         let (drive_channel, axes) =
             choose_channels(&name, &channel_names, opts.channel.as_deref(), &mut notes)?;
-        let stats = Stats::new(&channel_names);
         let info = SignalInfo {
             source: name,
             sample_rate_hz: fs,
@@ -300,7 +312,7 @@ impl WavSource {
             rail_lo: i32::MIN,
             channels,
             total_frames,
-            stats,
+            pos: 0,
             raw: Vec::new(),
         })
     }
@@ -406,7 +418,7 @@ fn read_header(path: &Path, r: &mut impl Read) -> Result<(Format, u32), SignalEr
     }
 }
 
-impl SignalSource for WavSource {
+impl<R: Read + Send> Decoder for WavSource<R> {
     fn info(&self) -> &SignalInfo {
         &self.info
     }
@@ -414,9 +426,9 @@ impl SignalSource for WavSource {
     fn read_frames(&mut self, out: &mut [f64]) -> Result<usize, SignalError> {
         let c = self.channels;
         let max = frames_fit(out.len(), c)?;
-        let left = self.total_frames - self.stats.frames;
+        let left = self.total_frames - self.pos;
         let n = (max as u64).min(left) as usize;
-        let start = self.stats.frames;
+        let start = self.pos;
         let align = self.bytes * c;
         let need = n * align;
         if self.raw.len() < need {
@@ -429,24 +441,12 @@ impl SignalSource for WavSource {
         }
         let b = self.bytes;
         for f in 0..n {
-            let frame = start + f as u64;
             for ch in 0..c {
                 let at = (f * c + ch) * b;
                 let s = &self.raw[at..at + b];
-                let x = if self.float {
-                    let v = f32::from_le_bytes([s[0], s[1], s[2], s[3]]);
-                    if !v.is_finite() {
-                        return Err(SignalError::NonFinite {
-                            path: self.path.clone(),
-                            location: format!(
-                                "sample frame {frame} (t = {:.6} s), channel \"{}\"",
-                                frame as f64 / self.info.sample_rate_hz,
-                                self.info.channel_names[ch]
-                            ),
-                            value: v as f64,
-                        });
-                    }
-                    v as f64 * self.gain
+                out[f * c + ch] = if self.float {
+                    // A non-finite sample stays non-finite: the checks name it.
+                    f32::from_le_bytes([s[0], s[1], s[2], s[3]]) as f64 * self.gain
                 } else {
                     // The sample in the top bits of a u32; 8-bit is unsigned, offset 128.
                     let mut u = 0u32;
@@ -460,35 +460,27 @@ impl SignalSource for WavSource {
                         return Err(SignalError::BadWav {
                             path: self.path.clone(),
                             detail: format!(
-                                "sample frame {frame}, channel \"{}\": the padding bits below the valid bits are not zero, so the samples are not left-justified in their {}-bit containers as WAVE_FORMAT_EXTENSIBLE requires (the writer probably stored them right-justified, which would read far too small)",
+                                "sample frame {}, channel \"{}\": the padding bits below the valid bits are not zero, so the samples are not left-justified in their {}-bit containers as WAVE_FORMAT_EXTENSIBLE requires (the writer probably stored them right-justified, which would read far too small)",
+                                start + f as u64,
                                 self.info.channel_names[ch],
                                 8 * b
                             ),
                         });
                     }
-                    let v = u as i32;
-                    let rail = if v >= self.rail_hi {
-                        1
-                    } else if v <= self.rail_lo {
-                        -1
-                    } else {
-                        0
-                    };
-                    self.stats.rail(ch, rail);
-                    v as f64 * self.gain
+                    u as i32 as f64 * self.gain
                 };
-                out[f * c + ch] = x;
-                self.stats.push(ch, x);
             }
-            // Count the frame only once it is complete.
-            self.stats.frames += 1;
         }
+        self.pos += n as u64;
         Ok(n)
     }
 
-    fn finish(&mut self) -> SignalReport {
-        self.stats
-            .report(self.info.sample_rate_hz, self.info.warnings.clone())
+    fn full_scale(&self) -> Option<(f64, f64)> {
+        let rails = (
+            self.rail_hi as f64 * self.gain,
+            self.rail_lo as f64 * self.gain,
+        );
+        (!self.float).then_some(rails)
     }
 }
 
@@ -599,7 +591,8 @@ mod tests {
         let e = open(&p, &ReadOptions::default()).err().unwrap();
         assert!(matches!(e, SignalError::MissingScale { bits: 16, .. }));
         let m = e.to_string();
-        assert!(m.contains("--scale") && m.contains("i16.wav"), "{m}");
+        assert!(m.contains("scale") && m.contains("i16.wav"), "{m}");
+        assert_eq!(e.hint(), Some(crate::Hint::Scale));
     }
 
     #[test]
@@ -652,7 +645,7 @@ mod tests {
         );
         assert_eq!(sig.info.warnings, sig.report.warnings);
         wav_f32(&p, 1, 2000, &[0.0; 10]);
-        let e = open(&p, &ReadOptions::default()).err().unwrap();
+        let e = open(&p, &iso_opts()).err().unwrap();
         assert!(matches!(e, SignalError::SampleRateTooLow { .. }));
         assert!(e.to_string().contains("2000 Hz"), "{e}");
     }

@@ -494,7 +494,6 @@ pub fn write_source(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::synth::{Profile, ProfileParams, Synth};
     use crate::{MemorySource, ReadOptions, SignalInfo, read_all, read_file};
 
     fn xyz(frames: usize) -> MemorySource {
@@ -548,16 +547,19 @@ mod tests {
     fn wav_round_trip_is_f32_exact() {
         let d = tempfile::tempdir().unwrap();
         let p = d.path().join("out.wav");
-        let mut s = Synth::new(
-            Profile::Grinder,
-            ProfileParams {
-                duration_s: 0.5,
-                ..ProfileParams::new(Profile::Grinder)
-            },
-        )
-        .unwrap();
-        let orig =
-            read_all(&mut Synth::new(Profile::Grinder, s.params().clone()).unwrap()).unwrap();
+        // Half a second of a 150 Hz line with harmonics at 20 kHz (values that f32 rounds).
+        let grinder = || {
+            let x = (0..10_000)
+                .map(|i| {
+                    let t = i as f64 / 20_000.0;
+                    let w = 2.0 * std::f64::consts::PI * 150.0 * t;
+                    3.1 * w.sin() + 0.7 * (2.0 * w).sin() + 0.013 * (7.0 * w).cos()
+                })
+                .collect();
+            MemorySource::mono("grinder", 20_000.0, "z", x).unwrap()
+        };
+        let mut s = grinder();
+        let orig = read_all(&mut grinder()).unwrap();
         write_source(&mut s, &p, Format::from_path(&p)).unwrap();
         let back = read_file(&p, &ReadOptions::default()).unwrap();
         assert_eq!(back.info.frames, Some(10_000));

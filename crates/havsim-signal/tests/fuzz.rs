@@ -1,13 +1,12 @@
 //! Property tests: the readers never panic, whatever the bytes. Any crash found is kept as a
 //! regular test in `regressions` below.
 
-use std::path::Path;
-
-use havsim_signal::{ReadOptions, SignalError, open, read_all};
+use havsim_signal::{ReadOptions, SignalError, open_reader, read_all};
 use proptest::prelude::*;
 
-fn read_path(p: &Path, opts: &ReadOptions) -> Result<usize, SignalError> {
-    let mut s = open(p, opts)?;
+/// Reads `bytes` named `name` (the extension matters, as for a file) from memory.
+fn read_bytes(bytes: &[u8], name: &str, opts: &ReadOptions) -> Result<usize, SignalError> {
+    let mut s = open_reader(name, std::io::Cursor::new(bytes.to_vec()), opts)?;
     let sig = read_all(&mut s)?;
     Ok(sig.data.len())
 }
@@ -58,13 +57,11 @@ fn valid_wav(bits: u16, channels: u16) -> Vec<u8> {
 const VALID_CSV: &str = "# sample_rate_hz = 20000\ntime_s,x,y,z\n0,1,2,3\n0.00005,1.5,2.5,-3\n0.0001,0,0,0\n0.00015,1e-3,2E2,-0.5\n";
 
 fn check(bytes: &[u8], name: &str) {
-    let d = tempfile::tempdir().unwrap();
-    let p = d.path().join(name);
-    std::fs::write(&p, bytes).unwrap();
     // Must return, Ok or Err; a panic fails the property.
-    let _ = read_path(&p, &opts());
-    let _ = read_path(
-        &p,
+    let _ = read_bytes(bytes, name, &opts());
+    let _ = read_bytes(
+        bytes,
+        name,
         &ReadOptions {
             sample_rate_hz: Some(10_000.0),
             channel: Some("2".into()),

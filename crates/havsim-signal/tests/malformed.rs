@@ -1,6 +1,19 @@
 //! The malformed-input matrix: for each broken file, the error kind and what its message says.
 
-use havsim_signal::{ReadOptions, SignalError, open, read_all};
+use havsim_signal::{Hint, Limits, ReadOptions, SignalError, open, open_reader, read_all};
+
+/// The limits havsim passes (havsim_iso::bands).
+fn iso() -> ReadOptions {
+    ReadOptions {
+        limits: Limits {
+            min_sample_rate_hz: 2500.0,
+            min_sample_rate_reason: "W_h extends to 1.26 kHz (band limit f2 = 1258.9 Hz)".into(),
+            axis_factor: 1.0..=1.7,
+            axis_factor_authority: "ISO 5349-2".into(),
+        },
+        ..ReadOptions::default()
+    }
+}
 
 fn wav(tag: u16, channels: u16, fs: u32, bits: u16, data: &[u8]) -> Vec<u8> {
     let block = channels * bits.div_ceil(8);
@@ -32,9 +45,9 @@ type Case<'a> = (&'a str, Vec<u8>, &'a ReadOptions, Check, &'a [&'a str]);
 fn malformed_input_matrix() {
     let scaled = ReadOptions {
         scale: Some(1.0),
-        ..ReadOptions::default()
+        ..iso()
     };
-    let plain = ReadOptions::default();
+    let plain = iso();
     let mut truncated = wav(1, 1, 20_000, 16, &[0u8; 200]);
     truncated.truncate(44 + 101);
     let cases: Vec<Case> = vec![
@@ -77,8 +90,8 @@ fn malformed_input_matrix() {
             "no-scale.wav",
             wav(1, 1, 20_000, 16, &[0u8; 8]),
             &plain,
-            |e| matches!(e, SignalError::MissingScale { .. }),
-            &["--scale", "16-bit"],
+            |e| matches!(e, SignalError::MissingScale { .. }) && e.hint() == Some(Hint::Scale),
+            &["give the scale", "16-bit"],
         ),
         (
             "truncated.wav",
@@ -168,8 +181,8 @@ fn malformed_input_matrix() {
             "norate.csv",
             b"z\n1\n2\n".to_vec(),
             &plain,
-            |e| matches!(e, SignalError::NoSampleRate { .. }),
-            &["--fs", "# sample_rate_hz"],
+            |e| matches!(e, SignalError::NoSampleRate { .. }) && e.hint() == Some(Hint::SampleRate),
+            &["give the sample rate", "# sample_rate_hz"],
         ),
         (
             "slow.csv",
@@ -212,12 +225,10 @@ fn malformed_input_matrix() {
             &["line 3"],
         ),
     ];
-    let d = tempfile::tempdir().unwrap();
     let mut failures = Vec::new();
     for (name, bytes, opts, check, needles) in cases {
-        let p = d.path().join(name);
-        std::fs::write(&p, &bytes).unwrap();
-        let r = open(&p, opts).and_then(|mut s| read_all(&mut s));
+        let r =
+            open_reader(name, std::io::Cursor::new(bytes), opts).and_then(|mut s| read_all(&mut s));
         match r {
             Ok(_) => failures.push(format!("{name}: read without error")),
             Err(e) => {
@@ -248,14 +259,14 @@ fn bad_options_are_rejected() {
         (
             ReadOptions {
                 axis_factor: 1.8,
-                ..ReadOptions::default()
+                ..iso()
             },
             "1.0 to 1.7",
         ),
         (
             ReadOptions {
                 axis_factor: 0.9,
-                ..ReadOptions::default()
+                ..iso()
             },
             "1.0 to 1.7",
         ),

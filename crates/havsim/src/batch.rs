@@ -4,7 +4,7 @@
 
 use havsim_model::Model;
 use havsim_signal::SignalSource;
-use havsim_signal::synth::Synth;
+use havsim_synth::Synth;
 use rayon::prelude::*;
 use serde::Serialize;
 

@@ -39,3 +39,14 @@ pub enum JobError {
         source: std::io::Error,
     },
 }
+
+impl JobError {
+    /// The reader option that fixes a signal error, for the front end to name as its flag or
+    /// key ([`havsim_signal::SignalError::hint`]); `None` for other errors.
+    pub fn hint(&self) -> Option<havsim_signal::Hint> {
+        match self {
+            JobError::Signal(e) => e.hint(),
+            _ => None,
+        }
+    }
+}

@@ -12,8 +12,8 @@
 
 use havsim_iso::iso10819::{self, TestSpectrum};
 use havsim_model::{Model, Site};
-use havsim_signal::synth::{Profile, ProfileParams, Synth};
 use havsim_sim::Integrator;
+use havsim_synth::{Profile, ProfileParams, Synth};
 use serde::Serialize;
 
 use crate::JobError;

@@ -24,3 +24,9 @@ pub mod scenario;
 pub mod simulate;
 
 pub use error::JobError;
+
+/// The limits of havsim's analysis for the signal readers ([`havsim_signal::ReadOptions`]):
+/// W_h's sample-rate floor and the ISO 5349-2 axis-factor range, from `havsim_iso::bands`.
+pub fn signal_limits() -> havsim_signal::Limits {
+    havsim_synth::iso_limits()
+}

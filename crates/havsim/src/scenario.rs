@@ -25,9 +25,9 @@ use std::path::{Path, PathBuf};
 
 use havsim_iso::exposure::parse_duration_h;
 use havsim_model::Site;
-use havsim_signal::synth::{Profile, ProfileParams};
 use havsim_signal::{ReadOptions, Units};
 use havsim_sim::Integrator;
+use havsim_synth::{Profile, ProfileParams};
 use serde::Deserialize;
 use toml::Spanned;
 
@@ -332,6 +332,7 @@ impl Scenario {
                         scale: t.scale,
                         sample_rate_hz: t.sample_rate_hz,
                         axis_factor: t.axis_factor.unwrap_or(1.0),
+                        limits: crate::signal_limits(),
                         ..ReadOptions::default()
                     };
                     read.validate()

@@ -80,6 +80,7 @@ impl SignalArgs {
             time_column: self.time_column.clone(),
             time_unit: self.time_unit.as_deref().map(str::parse).transpose()?,
             decimal_comma: self.decimal_comma,
+            limits: havsim::signal_limits(),
         })
     }
 }

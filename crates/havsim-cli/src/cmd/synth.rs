@@ -4,8 +4,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Result;
-use havsim_signal::synth::{Profile, ProfileParams, Synth};
 use havsim_signal::write::write_source;
+use havsim_synth::{Profile, ProfileParams, Synth};
 
 /// Generate a synthetic tool signal (32-bit float WAV in m/s², or CSV). The same seed gives
 /// byte-identical output.

@@ -1,11 +1,11 @@
-//! Throughput and memory facts (ignored by default: `cargo test -p havsim-signal --release
+//! Throughput and memory facts (ignored by default: `cargo test -p havsim-synth --release
 //! --test throughput -- --ignored --nocapture`).
 
 use std::time::Instant;
 
-use havsim_signal::synth::{Profile, ProfileParams, Synth};
 use havsim_signal::write::{Format, write_source};
 use havsim_signal::{ReadOptions, SignalSource, open};
+use havsim_synth::{Profile, ProfileParams, Synth};
 
 fn drain(s: &mut dyn SignalSource) -> u64 {
     let c = s.info().channels();

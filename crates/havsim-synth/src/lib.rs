@@ -1,3 +1,5 @@
+//! # havsim-synth
+//!
 //! Synthetic tool-handle acceleration: realistic-looking, deterministic, streaming.
 //!
 //! Each [`Profile`] is a sum of parts: sinusoidal lines (rotation, imbalance, firing
@@ -14,17 +16,45 @@
 //! signal. The same profile, parameters and seed give bit-identical samples, whatever the block
 //! sizes of the reads.
 //!
-//! Output: one channel, `"z"` (the drive axis z_h), m/s².
+//! Output: one channel, `"z"` (the drive axis z_h), m/s², a [`havsim_signal::SignalSource`]
+//! with the same checks and statistics as the file readers ([`havsim_signal::Checked`]).
+//!
+//! ```
+//! use havsim_signal::{SignalSource, read_all};
+//! use havsim_synth::{Profile, ProfileParams, Synth};
+//! let params = ProfileParams { duration_s: 0.5, ..ProfileParams::new(Profile::Grinder) };
+//! let mut grinder = Synth::new(Profile::Grinder, params)?;
+//! let signal = read_all(&mut grinder)?;
+//! assert_eq!(signal.frames(), 10_000);
+//! # Ok::<(), havsim_signal::SignalError>(())
+//! ```
+
+#![warn(missing_docs)]
+
+mod dsp;
 
 use std::fmt;
 use std::str::FromStr;
 
 use havsim_iso::{Weighting, WeightingFilter};
+use havsim_signal::{
+    Checked, Decoder, Limits, RateAdvice, SignalError, SignalInfo, SignalReport, SignalSource,
+    check_sample_rate,
+};
 
+pub use crate::dsp::tone_amplitude;
 use crate::dsp::{Biquad, Chain, Gauss, Osc};
-use crate::error::SignalError;
-use crate::stats::{Stats, check_sample_rate};
-use crate::{SignalInfo, SignalReport, SignalSource, frames_fit};
+
+/// The limits of the analysis a synthetic signal is made for (havsim-iso's): W_h needs at
+/// least [`havsim_iso::bands::MIN_SAMPLE_RATE_HZ`].
+pub fn iso_limits() -> Limits {
+    Limits {
+        min_sample_rate_hz: havsim_iso::bands::MIN_SAMPLE_RATE_HZ,
+        min_sample_rate_reason: "W_h extends to 1.26 kHz (band limit f2 = 1258.9 Hz)".into(),
+        axis_factor: havsim_iso::bands::AXIS_FACTOR_RANGE,
+        axis_factor_authority: "ISO 5349-2".into(),
+    }
+}
 
 /// Longest synthetic signal: a day.
 pub const MAX_SYNTH_DURATION_S: f64 = 86_400.0;
@@ -169,6 +199,7 @@ impl FromStr for Profile {
             .into_iter()
             .find(|p| p.name() == k)
             .ok_or_else(|| SignalError::InvalidOption {
+                hint: None,
                 name: "profile".into(),
                 value: s.into(),
                 expected: format!("one of {}", Profile::ALL.map(|p| p.name()).join(", ")),
@@ -298,6 +329,7 @@ impl ProfileParams {
     pub fn set(&mut self, key: &str, value: &str) -> Result<(), SignalError> {
         let k = key.trim().to_ascii_lowercase().replace('-', "_");
         let bad = |expected: &str| SignalError::InvalidOption {
+            hint: None,
             name: format!("synth parameter {k}"),
             value: value.into(),
             expected: expected.into(),
@@ -337,6 +369,7 @@ impl ProfileParams {
             "f_hi_hz" | "f_hi" => self.f_hi_hz = num()?,
             _ => {
                 return Err(SignalError::InvalidOption {
+                    hint: None,
                     name: "synth parameter".into(),
                     value: key.into(),
                     expected: "one of duration_s, sample_rate_hz, seed, ahv, rms, settle_s, rpm, blows_per_min, harmonics, resonance_hz, damping_ratio, broadband, f_lo_hz, f_hi_hz".into(),
@@ -363,13 +396,14 @@ impl ProfileParams {
     fn validate(&self, profile: Profile) -> Result<(), SignalError> {
         let bad = |name: &str, value: f64, expected: String| {
             Err(SignalError::InvalidOption {
+                hint: None,
                 name: format!("{profile} parameter {name}"),
                 value: value.to_string(),
                 expected,
             })
         };
         let fs = self.sample_rate_hz;
-        check_sample_rate(&format!("synth {profile}"), fs)?;
+        check_rate(profile, fs)?;
         let nyq = 0.45 * fs;
         if fs > 1.0e6 {
             return bad(
@@ -407,6 +441,7 @@ impl ProfileParams {
         }
         if self.ahv.is_some() && self.rms.is_some() {
             return Err(SignalError::InvalidOption {
+                hint: None,
                 name: format!("{profile} level"),
                 value: "ahv and rms".into(),
                 expected: "either ahv (W_h-weighted) or rms (unweighted), not both".into(),
@@ -478,6 +513,7 @@ impl ProfileParams {
         }
         if !(self.f_lo_hz > 0.0 && self.f_lo_hz < self.f_hi_hz && self.f_hi_hz < nyq) {
             return Err(SignalError::InvalidOption {
+                hint: None,
                 name: format!("{profile} band"),
                 value: format!("f_lo_hz = {}, f_hi_hz = {}", self.f_lo_hz, self.f_hi_hz),
                 expected: format!("0 < f_lo_hz < f_hi_hz < 0.45·fs = {nyq} Hz"),
@@ -693,16 +729,52 @@ impl Gen {
     }
 }
 
+/// The sample-rate check of the readers, with the ISO floor.
+fn check_rate(
+    profile: Profile,
+    fs: f64,
+) -> Result<Option<havsim_signal::SignalWarning>, SignalError> {
+    check_sample_rate(
+        &format!("synth {profile}"),
+        fs,
+        &iso_limits(),
+        RateAdvice::RecordFaster,
+        RateAdvice::CheckRate,
+    )
+}
+
 /// A synthetic signal as a streaming [`SignalSource`] (one channel `"z"`, m/s²).
 #[derive(Debug)]
 pub struct Synth {
     profile: Profile,
     params: ProfileParams,
+    scale: f64,
+    checked: Checked<Frames>,
+}
+
+/// The real pass: the generator rebuilt from the seed, scaled.
+#[derive(Debug)]
+struct Frames {
     generator: Gen,
     scale: f64,
     info: SignalInfo,
     frames: u64,
-    stats: Stats,
+    pos: u64,
+}
+
+impl Decoder for Frames {
+    fn info(&self) -> &SignalInfo {
+        &self.info
+    }
+
+    fn read_frames(&mut self, out: &mut [f64]) -> Result<usize, SignalError> {
+        let n = (self.frames - self.pos).min(out.len() as u64) as usize;
+        for o in &mut out[..n] {
+            *o = self.scale * self.generator.tick();
+        }
+        self.pos += n as u64;
+        Ok(n)
+    }
 }
 
 impl Synth {
@@ -759,6 +831,7 @@ impl Synth {
         };
         if !(measured.is_finite() && measured > 0.0) {
             return Err(SignalError::InvalidOption {
+                hint: None,
                 name: format!("{profile} parameters"),
                 value: format!("{params:?}"),
                 expected: "parameters that give a non-zero signal".into(),
@@ -774,7 +847,7 @@ impl Synth {
             }
         ));
         let mut warnings = Vec::new();
-        warnings.extend(check_sample_rate(&format!("synth {profile}"), fs)?);
+        warnings.extend(check_rate(profile, fs)?);
         let names = vec!["z".to_string()];
         // The real pass: the same generator rebuilt from the seed.
         let generator = Gen::new(profile, &params, &mut Vec::new());
@@ -789,26 +862,30 @@ impl Synth {
                 Level::Unweighted(a) => format!(" rms={a} m/s²"),
             }
         );
+        let info = SignalInfo {
+            source,
+            sample_rate_hz: fs,
+            channel_names: names,
+            frames: Some(frames),
+            drive_channel: 0,
+            axes: None,
+            axis_factor: 1.0,
+            notes,
+            warnings,
+            units: havsim_signal::Units::MetresPerSecondSquared,
+            units_source: havsim_signal::UnitsSource::Internal,
+        };
         Ok(Synth {
             profile,
-            stats: Stats::new(&names),
-            info: SignalInfo {
-                source,
-                sample_rate_hz: fs,
-                channel_names: names,
-                frames: Some(frames),
-                drive_channel: 0,
-                axes: None,
-                axis_factor: 1.0,
-                notes,
-                warnings,
-                units: crate::Units::MetresPerSecondSquared,
-                units_source: crate::UnitsSource::Internal,
-            },
             params,
-            generator,
             scale,
-            frames,
+            checked: Checked::new(Frames {
+                generator,
+                scale,
+                info,
+                frames,
+                pos: 0,
+            }),
         })
     }
 
@@ -835,31 +912,22 @@ impl Synth {
 
 impl SignalSource for Synth {
     fn info(&self) -> &SignalInfo {
-        &self.info
+        self.checked.info()
     }
 
     fn read_frames(&mut self, out: &mut [f64]) -> Result<usize, SignalError> {
-        let max = frames_fit(out.len(), 1)?;
-        let n = (self.frames - self.stats.frames).min(max as u64) as usize;
-        for o in &mut out[..n] {
-            let x = self.scale * self.generator.tick();
-            *o = x;
-            self.stats.push(0, x);
-        }
-        self.stats.frames += n as u64;
-        Ok(n)
+        self.checked.read_frames(out)
     }
 
     fn finish(&mut self) -> SignalReport {
-        self.stats
-            .report(self.info.sample_rate_hz, self.info.warnings.clone())
+        self.checked.finish()
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{read_all, tone_amplitude};
+    use havsim_signal::read_all;
 
     fn short(p: Profile, secs: f64) -> ProfileParams {
         ProfileParams {
@@ -904,6 +972,40 @@ mod tests {
             let sig = read_all(&mut s).unwrap();
             let aw = weighted_rms(&sig.data, 20_000.0);
             assert!((aw / 3.7 - 1.0).abs() < 1e-9, "{p}: a_hw = {aw}");
+        }
+    }
+
+    /// a_hw by the exact analog |W_h(f)| applied to the spectrum of the signal (Parseval):
+    /// independent of the digital filter the level was calibrated with.
+    fn analog_weighted_rms(x: &[f64], fs: f64) -> f64 {
+        use realfft::RealFftPlanner;
+        let n = x.len() & !1;
+        let mut input = x[..n].to_vec();
+        let fft = RealFftPlanner::<f64>::new().plan_fft_forward(n);
+        let mut spectrum = fft.make_output_vec();
+        fft.process(&mut input, &mut spectrum).unwrap();
+        let sum: f64 = spectrum
+            .iter()
+            .enumerate()
+            .map(|(k, c)| {
+                let w = havsim_iso::analog_magnitude(Weighting::Wh, k as f64 * fs / n as f64);
+                // The DC and Nyquist bins stand alone; the others stand for two.
+                let both = if k == 0 || k == n / 2 { 1.0 } else { 2.0 };
+                both * c.norm_sqr() * w * w
+            })
+            .sum();
+        (sum / (n as f64 * n as f64)).sqrt()
+    }
+
+    #[test]
+    fn ahv_agrees_with_the_analog_weighting_of_the_spectrum() {
+        for p in Profile::ALL {
+            let mut params = short(p, 4.0);
+            params.ahv = Some(3.7);
+            let sig = read_all(&mut Synth::new(p, params).unwrap()).unwrap();
+            let aw = analog_weighted_rms(&sig.data, 20_000.0);
+            // The digital filter and the exact analog W_h differ by 0.2 % at most here.
+            assert!((aw / 3.7 - 1.0).abs() < 0.01, "{p}: analog a_hw = {aw}");
         }
     }
 
@@ -1020,14 +1122,17 @@ mod tests {
         assert_ne!(a, c);
     }
 
+    /// The error, if any, of a one-second grinder with parameters changed by `f`.
+    fn grinder_error(f: &dyn Fn(&mut ProfileParams)) -> Option<String> {
+        let p = Profile::Grinder;
+        let mut q = short(p, 1.0);
+        f(&mut q);
+        Synth::new(p, q).err().map(|e| e.to_string())
+    }
+
     #[test]
     fn regression_synth_accepts_absurd_lengths_and_levels() {
-        let p = Profile::Grinder;
-        let with = |f: &dyn Fn(&mut ProfileParams)| {
-            let mut q = short(p, 1.0);
-            f(&mut q);
-            Synth::new(p, q).err().map(|e| e.to_string())
-        };
+        let with = |f: &dyn Fn(&mut ProfileParams)| grinder_error(f);
         // 1e7 s at 1 MHz (1e13 samples) was accepted and ran for hours.
         let e = with(&|q| {
             q.duration_s = 1e7;
@@ -1051,12 +1156,7 @@ mod tests {
 
     #[test]
     fn bad_parameters_are_errors() {
-        let p = Profile::Grinder;
-        let with = |f: &dyn Fn(&mut ProfileParams)| {
-            let mut q = short(p, 1.0);
-            f(&mut q);
-            Synth::new(p, q).err().map(|e| e.to_string())
-        };
+        let with = |f: &dyn Fn(&mut ProfileParams)| grinder_error(f);
         assert!(with(&|q| q.rpm = -1.0).unwrap().contains("rpm"));
         assert!(with(&|q| q.rpm = 600_000.0).unwrap().contains("rpm"));
         assert!(
@@ -1075,7 +1175,7 @@ mod tests {
         );
         assert!(with(&|q| q.ahv = Some(-2.0)).unwrap().contains("ahv"));
         assert!(with(&|q| q.f_hi_hz = 9500.0).unwrap().contains("f_hi_hz"));
-        let mut q = ProfileParams::new(p);
+        let mut q = ProfileParams::new(Profile::Grinder);
         q.set("rpm", "6000").unwrap();
         q.set("bpm", "3000").unwrap();
         q.set("ahv", "5").unwrap();
