@@ -82,7 +82,32 @@ fn main() -> std::process::ExitCode {
                 }
             }
             eprintln!("havsim: error: {msg}");
+            if let Some(flag) = hint_flag(&e) {
+                eprintln!("havsim: hint: {flag}");
+            }
             std::process::ExitCode::from(2)
         }
     }
+}
+
+/// The flag (and scenario key) for the reader option a library error points to: library
+/// messages say what to do in words, only the CLI knows its flags.
+fn hint_flag(e: &anyhow::Error) -> Option<&'static str> {
+    use havsim_signal::Hint;
+    let hint = e.chain().find_map(|c| {
+        c.downcast_ref::<havsim_signal::SignalError>()
+            .and_then(|s| s.hint())
+            .or_else(|| c.downcast_ref::<havsim::JobError>().and_then(|j| j.hint()))
+    })?;
+    Some(match hint {
+        Hint::Scale => "--scale A (`scale` in a scenario)",
+        Hint::Units => "--units m/s2|g|mm/s2 (`units` in a scenario)",
+        Hint::SampleRate => "--fs HZ (`sample_rate_hz` in a scenario)",
+        Hint::TimeColumn => "--time-col NAME|N",
+        Hint::TimeUnit => "--time-unit s|ms|us",
+        Hint::DecimalComma => "--decimal-comma",
+        Hint::Channel => "--channel NAME|N (`channel` in a scenario)",
+        Hint::AxisFactor => "--axis-factor K (`axis_factor` in a scenario)",
+        _ => return None,
+    })
 }
