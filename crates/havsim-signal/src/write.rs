@@ -329,7 +329,7 @@ pub fn check_wav_fits(path: &Path, frames: u64, channels: usize) -> Result<(), S
 
 fn too_big_for_wav(bytes: u64, channels: usize) -> String {
     format!(
-        "{:.2} GB of samples ({channels} channels of 32-bit float) exceed the 4 GiB a WAV header can describe; write CSV instead (-o NAME.csv), fewer channels, or a shorter signal",
+        "{:.2} GB of samples ({channels} channels of 32-bit float) exceed the 4 GiB a WAV header can describe; write CSV instead (an output name ending in .csv), fewer channels, or a shorter signal",
         bytes as f64 / 1e9
     )
 }
@@ -429,7 +429,38 @@ impl CsvWriter {
     }
 }
 
-/// Output format for [`write_source`].
+/// A streaming signal writer ([`WavWriter`], [`CsvWriter`]): interleaved frames in m/s², and
+/// the target replaced whole by [`FrameWriter::finish`]; dropped unfinished, it leaves the
+/// target untouched.
+pub trait FrameWriter {
+    /// Appends interleaved frames (m/s²); `data.len()` must be a multiple of the channel count.
+    fn write_frames(&mut self, data: &[f64]) -> Result<(), SignalError>;
+
+    /// Completes the file, flushes it to disk and renames it over the target.
+    fn finish(self: Box<Self>) -> Result<(), SignalError>;
+}
+
+impl FrameWriter for WavWriter {
+    fn write_frames(&mut self, data: &[f64]) -> Result<(), SignalError> {
+        WavWriter::write_frames(self, data)
+    }
+
+    fn finish(self: Box<Self>) -> Result<(), SignalError> {
+        WavWriter::finish(*self)
+    }
+}
+
+impl FrameWriter for CsvWriter {
+    fn write_frames(&mut self, data: &[f64]) -> Result<(), SignalError> {
+        CsvWriter::write_frames(self, data)
+    }
+
+    fn finish(self: Box<Self>) -> Result<(), SignalError> {
+        CsvWriter::finish(*self)
+    }
+}
+
+/// Output format for [`write_source`] and [`Format::create`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Format {
     /// 32-bit float WAV.
@@ -451,6 +482,27 @@ impl Format {
             _ => Format::Wav,
         }
     }
+
+    /// Starts writing `path` in this format at `sample_rate_hz`, one channel per name (a WAV
+    /// stores no names). `frames`, when known, is checked against the WAV size limit before
+    /// anything is written.
+    pub fn create(
+        self,
+        path: &Path,
+        sample_rate_hz: f64,
+        names: &[&str],
+        frames: Option<u64>,
+    ) -> Result<Box<dyn FrameWriter>, SignalError> {
+        Ok(match self {
+            Format::Wav => Box::new(WavWriter::create_sized(
+                path,
+                sample_rate_hz,
+                names.len(),
+                frames,
+            )?),
+            Format::Csv => Box::new(CsvWriter::create(path, sample_rate_hz, names)?),
+        })
+    }
 }
 
 /// Streams a whole source into `path` (all channels) in `format`, atomically; returns the
@@ -462,32 +514,17 @@ pub fn write_source(
 ) -> Result<SignalReport, SignalError> {
     let info = source.info().clone();
     let c = info.channels();
+    let names: Vec<&str> = info.channel_names.iter().map(|s| s.as_str()).collect();
+    let mut w = format.create(path, info.sample_rate_hz, &names, info.frames)?;
     let mut buf = vec![0.0; 4096 * c.max(1)];
-    match format {
-        Format::Wav => {
-            let mut w = WavWriter::create_sized(path, info.sample_rate_hz, c, info.frames)?;
-            loop {
-                let n = source.read_frames(&mut buf)?;
-                if n == 0 {
-                    break;
-                }
-                w.write_frames(&buf[..n * c])?;
-            }
-            w.finish()?;
+    loop {
+        let n = source.read_frames(&mut buf)?;
+        if n == 0 {
+            break;
         }
-        Format::Csv => {
-            let names: Vec<&str> = info.channel_names.iter().map(|s| s.as_str()).collect();
-            let mut w = CsvWriter::create(path, info.sample_rate_hz, &names)?;
-            loop {
-                let n = source.read_frames(&mut buf)?;
-                if n == 0 {
-                    break;
-                }
-                w.write_frames(&buf[..n * c])?;
-            }
-            w.finish()?;
-        }
+        w.write_frames(&buf[..n * c])?;
     }
+    w.finish()?;
     Ok(source.finish())
 }
 
