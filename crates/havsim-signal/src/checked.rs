@@ -109,3 +109,73 @@ impl<D: Decoder> SignalSource for Checked<D> {
             .report(self.inner.info().sample_rate_hz, warnings)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{MemorySource, SignalSource};
+
+    /// One channel of given values, rails at ±1, one warning at open and one at the end.
+    struct Toy {
+        info: SignalInfo,
+        values: Vec<f64>,
+        pos: usize,
+    }
+
+    impl Decoder for Toy {
+        fn info(&self) -> &SignalInfo {
+            &self.info
+        }
+        fn read_frames(&mut self, out: &mut [f64]) -> Result<usize, SignalError> {
+            let n = out.len().min(self.values.len() - self.pos);
+            out[..n].copy_from_slice(&self.values[self.pos..self.pos + n]);
+            self.pos += n;
+            Ok(n)
+        }
+        fn full_scale(&self) -> Option<(f64, f64)> {
+            Some((1.0, -1.0))
+        }
+        fn end_warnings(&mut self, frames: u64) -> Vec<SignalWarning> {
+            vec![SignalWarning::Other(format!("{frames} frames"))]
+        }
+    }
+
+    fn toy(values: Vec<f64>) -> Checked<Toy> {
+        let mut info = MemorySource::mono("toy", 10_000.0, "z", vec![])
+            .unwrap()
+            .info()
+            .clone();
+        info.warnings.push(SignalWarning::Other("at open".into()));
+        Checked::new(Toy {
+            info,
+            values,
+            pos: 0,
+        })
+    }
+
+    #[test]
+    fn clipping_warnings_and_statistics_come_from_the_layer() {
+        let mut s = toy(vec![0.0, 1.0, 1.0, 1.0, -1.0, -1.0, 0.5, -1.0]);
+        let mut buf = [0.0; 3];
+        while s.read_frames(&mut buf).unwrap() > 0 {}
+        let r = s.finish();
+        assert_eq!(r.frames, 8);
+        assert_eq!(
+            (r.channels[0].clipped_samples, r.channels[0].clipped_runs),
+            (5, 2)
+        );
+        assert_eq!(r.channels[0].peak, 1.0);
+        let texts: Vec<String> = r.warnings.iter().map(|w| w.to_string()).collect();
+        assert_eq!(texts[..2], ["at open", "8 frames"]);
+        assert!(matches!(r.warnings[2], SignalWarning::Clipping { .. }));
+    }
+
+    #[test]
+    fn a_non_finite_value_names_its_frame() {
+        let mut s = toy(vec![0.0, 0.5, f64::INFINITY]);
+        let mut buf = [0.0; 2];
+        assert_eq!(s.read_frames(&mut buf).unwrap(), 2);
+        let e = s.read_frames(&mut buf).unwrap_err().to_string();
+        assert!(e.contains("sample frame 2") && e.contains("inf"), "{e}");
+    }
+}

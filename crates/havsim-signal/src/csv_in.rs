@@ -1706,6 +1706,18 @@ mod tests {
     }
 
     #[test]
+    fn values_that_overflow_in_m_s2_are_refused_by_the_checks() {
+        // 1e308 g is finite as text but not in m/s².
+        let o = ReadOptions {
+            units: Some(Units::StandardGravity),
+            ..fs(10_000.0)
+        };
+        let e = rd_opts("z\n1\n1e308\n", &o).err().unwrap();
+        assert!(matches!(e, SignalError::NonFinite { .. }), "{e}");
+        assert!(e.to_string().contains("sample frame 1"), "{e}");
+    }
+
+    #[test]
     fn latin1_header_units_are_read() {
         let mut b = b"Zeit [\xb5s];Z [m/s\xb2]\n0;1\n100;2\n".to_vec();
         b.extend_from_slice(b"200;3\n");

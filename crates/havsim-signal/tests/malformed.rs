@@ -38,6 +38,19 @@ fn f32s(x: &[f32]) -> Vec<u8> {
     x.iter().flat_map(|v| v.to_le_bytes()).collect()
 }
 
+/// The command line's flags for reader options, which library messages must not name.
+const HAVSIM_FLAGS: [&str; 9] = [
+    "--fs",
+    "--scale",
+    "--units",
+    "--time-unit",
+    "--time-col",
+    "--channel",
+    "--decimal-comma",
+    "--axis-factor",
+    "-o ",
+];
+
 type Check = fn(&SignalError) -> bool;
 type Case<'a> = (&'a str, Vec<u8>, &'a ReadOptions, Check, &'a [&'a str]);
 
@@ -244,6 +257,12 @@ fn malformed_input_matrix() {
                         failures.push(format!("{name}: message lacks {n:?}: {m}"));
                     }
                 }
+                // Only a front end knows its flags (it names them from `hint()`).
+                for flag in HAVSIM_FLAGS {
+                    if m.contains(flag) {
+                        failures.push(format!("{name}: message names the flag {flag}: {m}"));
+                    }
+                }
             }
         }
     }
@@ -294,6 +313,7 @@ fn bad_options_are_rejected() {
     ] {
         let e = open(&p, &o).err().unwrap().to_string();
         assert!(e.contains(needle), "{e}");
+        assert!(!HAVSIM_FLAGS.iter().any(|f| e.contains(f)), "{e}");
     }
     let ok = open(
         &p,
