@@ -361,8 +361,8 @@ impl Default for Limits {
         Limits {
             min_sample_rate_hz: 0.0,
             min_sample_rate_reason: "a sample rate must be positive".into(),
-            axis_factor: 1.0..=f64::MAX,
-            axis_factor_authority: "a vector sum".into(),
+            axis_factor: 1.0..=f64::INFINITY,
+            axis_factor_authority: "a single-axis estimate".into(),
         }
     }
 }
