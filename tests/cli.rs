@@ -619,6 +619,9 @@ fn library_hints_become_the_commands_flags() {
         (&["glove-test", "--glove", "bare"][..], "--glove"),
     ] {
         let e = fails(args);
-        assert!(e.contains(&format!("(set with {flag})")), "{args:?}: {e}");
+        assert!(
+            e.contains(&format!("havsim: hint: {flag}")),
+            "{args:?}: {e}"
+        );
     }
 }

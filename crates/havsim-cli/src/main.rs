@@ -80,10 +80,10 @@ fn main() -> std::process::ExitCode {
                     msg = format!("{msg}: {c}");
                 }
             }
-            if let Some(flag) = output::flag_for(&e) {
-                msg = format!("{msg} (set with {flag})");
-            }
             eprintln!("havsim: error: {msg}");
+            if let Some(flag) = output::flag_for(&e) {
+                eprintln!("havsim: hint: {flag}");
+            }
             std::process::ExitCode::from(2)
         }
     }

@@ -32,20 +32,39 @@ impl From<Format> for havsim::report::Format {
 
 /// The command-line flag for the setting an error's hint names: the library's errors say what to
 /// change in words (they serve Python and scenario files too); only the command knows its flags.
+/// With the scenario key where a scenario has one.
 pub fn flag_for(e: &anyhow::Error) -> Option<&'static str> {
     use havsim::Hint;
-    let hint = e
-        .chain()
-        .find_map(|c| c.downcast_ref::<havsim::JobError>())?
-        .hint()?;
+    use havsim::signal::Hint as Reader;
+    let hint = e.chain().find_map(|c| {
+        c.downcast_ref::<havsim::JobError>()
+            .and_then(havsim::JobError::hint)
+            .or_else(|| {
+                c.downcast_ref::<havsim::signal::SignalError>()
+                    .and_then(|s| s.hint())
+                    .map(Hint::Reader)
+            })
+    })?;
     Some(match hint {
-        Hint::Settle => "--settle",
-        Hint::Jobs => "--jobs",
-        Hint::Glove => "--glove",
-        Hint::Tool => "--tool",
-        Hint::SweepStart => "--fmin",
-        Hint::SweepEnd => "--fmax",
-        Hint::SweepPoints => "--points",
+        Hint::Settle => "--settle S (`settle_s` in a scenario)",
+        Hint::Jobs => "--jobs N",
+        Hint::Glove => "--glove NAME|FILE (`gloves` in a scenario)",
+        Hint::Tool => "--tool NAME=VALUE[:UNITS]@DURATION",
+        Hint::SweepStart => "--fmin HZ",
+        Hint::SweepEnd => "--fmax HZ",
+        Hint::SweepPoints => "--points N",
+        Hint::Reader(r) => match r {
+            Reader::Scale => "--scale A (`scale` in a scenario)",
+            Reader::Units => "--units m/s2|g|mm/s2 (`units` in a scenario)",
+            Reader::SampleRate => "--fs HZ (`sample_rate_hz` in a scenario)",
+            Reader::TimeColumn => "--time-col NAME|N",
+            Reader::TimeUnit => "--time-unit s|ms|us",
+            Reader::DecimalComma => "--decimal-comma",
+            Reader::Channel => "--channel NAME|N (`channel` in a scenario)",
+            Reader::AxisFactor => "--axis-factor K (`axis_factor` in a scenario)",
+            // a reader hint added later: the message's words still say what to change
+            _ => return None,
+        },
     })
 }
 

@@ -21,6 +21,8 @@ pub enum Hint {
     SweepEnd,
     /// The number of points of a sweep.
     SweepPoints,
+    /// A signal reader's option (scale, units, sample rate, time column …).
+    Reader(havsim_signal::Hint),
 }
 
 impl Hint {
@@ -34,6 +36,7 @@ impl Hint {
             Hint::SweepStart => "the lowest frequency",
             Hint::SweepEnd => "the highest frequency",
             Hint::SweepPoints => "the number of points",
+            Hint::Reader(h) => h.option_words(),
         }
     }
 }
@@ -260,9 +263,9 @@ fn after_settling(settle_s: f64) -> String {
 
 impl JobError {
     /// The setting to change, when one is the fix. Errors of the stage crates have none here.
-    // TODO(arch): delegate to SignalError::hint once havsim-signal has it.
     pub fn hint(&self) -> Option<Hint> {
         match self {
+            JobError::Signal(e) => e.hint().map(Hint::Reader),
             JobError::Settle { .. } | JobError::NothingToEvaluate { .. } => Some(Hint::Settle),
             JobError::TooShort { settle_s, .. } if *settle_s > 0.0 => Some(Hint::Settle),
             JobError::TooManyRows { .. } | JobError::NeedsGlove => Some(Hint::Glove),

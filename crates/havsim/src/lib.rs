@@ -41,3 +41,10 @@ pub use havsim_iso as iso;
 pub use havsim_model as model;
 pub use havsim_signal as signal;
 pub use havsim_sim as sim;
+pub use havsim_synth as synth;
+
+/// The limits of havsim's analysis for the signal readers ([`havsim_signal::ReadOptions`]):
+/// W_h's sample-rate floor and the ISO 5349-2 axis-factor range, from `havsim_iso::bands`.
+pub fn signal_limits() -> havsim_signal::Limits {
+    havsim_synth::iso_limits()
+}

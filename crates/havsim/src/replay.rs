@@ -217,7 +217,7 @@ fn source_warnings(info: &SignalInfo) -> Vec<String> {
 ///
 /// ```
 /// use havsim::replay::{ReplayOptions, replay};
-/// use havsim_signal::synth::{Profile, ProfileParams, Synth};
+/// use havsim_synth::{Profile, ProfileParams, Synth};
 ///
 /// let mut params = ProfileParams::new(Profile::Grinder);
 /// params.duration_s = 1.0;

@@ -58,7 +58,7 @@ impl<W: FnMut(&[f64]) -> Result<(), JobError>> Sink for FrameWriter<W> {
 /// use havsim::simulate::{channel_names, simulate};
 /// use havsim_model::Site;
 /// use havsim_signal::SignalSource;
-/// use havsim_signal::synth::{Profile, ProfileParams, Synth};
+/// use havsim_synth::{Profile, ProfileParams, Synth};
 ///
 /// let mut params = ProfileParams::new(Profile::Grinder);
 /// params.duration_s = 1.0;
