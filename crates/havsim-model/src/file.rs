@@ -739,14 +739,15 @@ fn parse_site_lists(
     Ok((order, defaults))
 }
 
+/// The built-in bent-arm model file's text (`data/bent-arm.toml`, embedded in the binary): what
+/// `havsim model template` prints for a user to start from.
+pub const BUILTIN_MODEL_TOML: &str = include_str!("../data/bent-arm.toml");
+
 impl ModelFile {
-    /// The built-in bent-arm model (`data/bent-arm.toml`, embedded in the binary).
+    /// The built-in bent-arm model ([`BUILTIN_MODEL_TOML`]).
     pub fn builtin() -> ModelFile {
         // The embedded file is checked by the crate's tests; failing here is a build defect.
-        match ModelFile::parse(
-            include_str!("../data/bent-arm.toml"),
-            "<built-in bent-arm.toml>",
-        ) {
+        match ModelFile::parse(BUILTIN_MODEL_TOML, "<built-in bent-arm.toml>") {
             Ok(m) => m,
             Err(e) => panic!("the embedded model file is invalid: {e}"),
         }

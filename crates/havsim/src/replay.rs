@@ -499,9 +499,9 @@ fn check_evaluated_duration(
         });
     }
     if evaluated_s < SHORT_EVALUATED_S {
-        // TODO(arch): a warning type with a hint; today the text names the flag
+        // in words, as the errors: warnings are text for every front end
         let after = if settle_s > 0.0 {
-            format!(" (after --settle {settle_s} s)")
+            format!(" (after settling {settle_s} s)")
         } else {
             String::new()
         };

@@ -42,7 +42,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     if let Some(Action::Template) = a.action {
         output::print(&format!(
             "{MODEL_TEMPLATE_HEADER}{}",
-            include_str!("../../../havsim-model/data/bent-arm.toml")
+            havsim::model::file::BUILTIN_MODEL_TOML
         ))?;
         return Ok(ExitCode::SUCCESS);
     }

@@ -5,7 +5,6 @@ use std::process::ExitCode;
 
 use anyhow::Result;
 use havsim::JobError;
-use havsim::signal::write::{CsvWriter, Format as OutFormat, WavWriter};
 use havsim::simulate::{channel_names, simulate};
 
 use super::parse_sites;
@@ -51,25 +50,13 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let fs = src.info().sample_rate_hz;
     let names = channel_names(&models, &sites);
     let name_refs: Vec<&str> = names.iter().map(String::as_str).collect();
-    let (warnings, notes) = match super::output_format(&a.output)? {
-        OutFormat::Wav => {
-            let frames = src.info().frames;
-            let mut w = WavWriter::create_sized(&a.output, fs, names.len(), frames)?;
-            let (warn, _) = simulate(&mut src, &models, &sites, a.integrator, |f| {
-                w.write_frames(f).map_err(JobError::from)
-            })?;
-            w.finish()?;
-            (warn, src.info().notes.clone())
-        }
-        OutFormat::Csv => {
-            let mut w = CsvWriter::create(&a.output, fs, &name_refs)?;
-            let (warn, _) = simulate(&mut src, &models, &sites, a.integrator, |f| {
-                w.write_frames(f).map_err(JobError::from)
-            })?;
-            w.finish()?;
-            (warn, src.info().notes.clone())
-        }
-    };
+    let frames = src.info().frames;
+    let mut w = super::output_format(&a.output)?.create(&a.output, fs, &name_refs, frames)?;
+    let (warnings, _) = simulate(&mut src, &models, &sites, a.integrator, |f| {
+        w.write_frames(f).map_err(JobError::from)
+    })?;
+    w.finish()?;
+    let notes = src.info().notes.clone();
     report_warnings(&notes, &warnings);
     eprintln!(
         "havsim: wrote {} ({} channels: {})",
