@@ -68,6 +68,11 @@ impl Decimation {
         }
     }
 
+    /// The sections' coefficients, for the kernel.
+    pub(crate) fn coefs(&self) -> crate::kernel::AntiAlias {
+        self.sections.map(|s| s.coefs())
+    }
+
     /// |H(f)|² of the anti-alias filter at `freq_hz` (1 without decimation).
     pub(crate) fn mag2(&self, freq_hz: f64) -> f64 {
         if self.factor == 1 {

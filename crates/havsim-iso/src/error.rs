@@ -68,6 +68,26 @@ pub enum IsoError {
         /// What is wrong with it.
         reason: String,
     },
+    /// A weighting specification that cannot be realised as a filter or a meter.
+    #[error(
+        "the weighting {name} cannot be used: {reason}; correct its entry in \
+         havsim_iso::weightings (see \"Adding a weighting\" in the havsim-iso docs)"
+    )]
+    WeightingSpec {
+        /// The weighting's name.
+        name: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// An instruction set was requested that this CPU does not have.
+    #[error(
+        "the CPU does not support the {simd} instruction set: request another one, or let \
+         the meter detect the best available"
+    )]
+    SimdUnavailable {
+        /// The instruction set requested.
+        simd: crate::Simd,
+    },
     /// A parameter outside its valid range (generic).
     #[error("{0}")]
     Invalid(String),

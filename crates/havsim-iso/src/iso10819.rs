@@ -9,7 +9,8 @@
 //! TR_s = a_w,palm / a_w,handle with both W_h-weighted. Results computed on the model are
 //! model estimates, not a certification.
 
-use crate::{Weighting, analog_magnitude};
+use crate::analog_magnitude;
+use crate::weightings::W_H;
 
 /// ISO 10819:2013 pass limit on TR_M (25–200 Hz): an anti-vibration glove has TR_M ≤ 0.90.
 pub const TR_M_MAX: f64 = 0.90;
@@ -100,7 +101,7 @@ impl TestSpectrum {
     pub fn weighted_rms(self) -> f64 {
         let c = self.psd_scale();
         log_integral(FREQ_MIN_HZ, FREQ_MAX_HZ, INTEGRATION_POINTS, |f| {
-            c * self.relative_psd(f) * analog_magnitude(Weighting::Wh, f).powi(2)
+            c * self.relative_psd(f) * analog_magnitude(&W_H, f).powi(2)
         })
         .sqrt()
     }
@@ -147,7 +148,7 @@ pub fn transmissibility(s: TestSpectrum, mut t_mag: impl FnMut(f64) -> f64) -> f
     for (i, f) in frequency_grid().into_iter().enumerate() {
         let w = if i == 0 || i == last { 0.5 } else { 1.0 };
         // Trapezoid in ln f: df = f·d(ln f); the constant step cancels in the ratio.
-        let g = w * f * s.relative_psd(f) * analog_magnitude(Weighting::Wh, f).powi(2);
+        let g = w * f * s.relative_psd(f) * analog_magnitude(&W_H, f).powi(2);
         let t = t_mag(f);
         den += g;
         num += g * t * t;

@@ -4,12 +4,13 @@
 //! block by block, and accumulates everything in fixed-size state (memory does not grow with
 //! the signal length):
 //!
-//! - the W_h-weighted r.m.s. a_w (ISO 5349-1 clause 4.2, eq. A.1) and the W_h-bl band-limited
-//!   unweighted r.m.s.;
+//! - the weighted r.m.s. a_w (ISO 5349-1 clause 4.2, eq. A.1, with the meter's
+//!   [`WeightingSpec`], W_h for hand-arm vibration) and the band-limited unweighted r.m.s.
+//!   (the spec's band-limiting stages alone, W_h-bl for W_h);
 //! - the MTVV: the maximum of the running r.m.s. of the weighted signal, exponential averaging
 //!   with τ = 1 s (ISO 8041-1 / ISO 2631-1 eq. 3);
 //! - the weighted peak and crest factor;
-//! - the one-third-octave band r.m.s. 6.3–1250 Hz (unweighted and W_h-weighted), from a
+//! - the one-third-octave band r.m.s. 6.3–1250 Hz (unweighted and weighted), from a
 //!   Welch-averaged power spectrum (Hann window, 50 % overlap, bins ≤ 0.25 Hz) of the signal
 //!   low-passed by an elliptic anti-alias filter and decimated to ≈ 3.3–4 kHz.
 //!
@@ -19,11 +20,13 @@
 //! The first `settle_s` seconds run through the filters (so their transient dies out) but are
 //! left out of every metric.
 
-use crate::antialias::{Decimation, SECTIONS};
-use crate::kernel::{Coefs, Core, Isa};
+use crate::antialias::Decimation;
+use crate::kernel::{AntiAlias, BAND_LIMITING, Coefs, Core, Decimating, Isa, Sections};
 use crate::welch::{WelchChannel, WelchPlan, WelchWork};
-use crate::{IsoError, Weighting, WeightingFilter};
+use crate::{IsoError, WeightingFilter, WeightingSpec};
 use std::sync::Arc;
+
+pub use crate::kernel::Simd;
 
 /// Time constant of the exponential running r.m.s. used for the MTVV, s.
 pub const RUNNING_RMS_TAU_S: f64 = 1.0;
@@ -45,8 +48,8 @@ pub struct Band {
     pub upper_hz: f64,
     /// Unweighted r.m.s. acceleration in the band, m/s².
     pub rms: f64,
-    /// W_h-weighted r.m.s. acceleration in the band, m/s² (each spectral bin weighted by the
-    /// exact analog |W_h(f)|²).
+    /// Weighted r.m.s. acceleration in the band, m/s² (each spectral bin weighted by the
+    /// exact analog |W(f)|² of the meter's weighting).
     pub weighted_rms: f64,
 }
 
@@ -72,9 +75,9 @@ pub fn third_octave_bands() -> Vec<Band> {
 /// What a [`SiteMeter`] measured.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SiteMetrics {
-    /// W_h-weighted r.m.s. acceleration a_w, m/s² (ISO 5349-1 eq. A.1).
+    /// Weighted r.m.s. acceleration a_w, m/s² (ISO 5349-1 eq. A.1).
     pub a_w_rms: f64,
-    /// r.m.s. of the W_h-bl band-limited (unweighted) signal, m/s².
+    /// r.m.s. of the band-limited (unweighted) signal, m/s².
     pub a_bl_rms: f64,
     /// Maximum transient vibration value: the maximum of the exponential (τ = 1 s) running
     /// r.m.s. of the weighted signal, m/s². The running r.m.s. starts from zero at the end of
@@ -120,15 +123,22 @@ fn check_settle(settle_s: f64) -> Result<(), IsoError> {
     Ok(())
 }
 
-fn coefs(fs: f64, dec: Option<&Decimation>) -> Result<Coefs, IsoError> {
-    let filter = WeightingFilter::new(Weighting::Wh, fs)?;
-    let identity = [1.0, 0.0, 0.0, 0.0, 0.0];
+fn coefs(spec: &'static WeightingSpec, fs: f64) -> Result<Coefs, IsoError> {
+    let filter = WeightingFilter::new(spec, fs)?;
+    let (w, n) = filter.section_coefs();
+    let sections = Sections::of(n)
+        .filter(|_| spec.band_limiting_sections() == BAND_LIMITING)
+        .ok_or_else(|| IsoError::WeightingSpec {
+            name: spec.name.to_string(),
+            reason: format!(
+                "a meter needs exactly the band-limiting high-pass and low-pass first and 2 to \
+                 4 sections in all (it has {n} sections, {} band-limiting)",
+                spec.band_limiting_sections()
+            ),
+        })?;
     Ok(Coefs {
-        wh: filter.wh_sections(),
-        aa: match dec {
-            Some(d) => std::array::from_fn(|i| d.sections[i].coefs()),
-            None => [identity; SECTIONS],
-        },
+        w,
+        sections,
         alpha: 1.0 - (-1.0 / (RUNNING_RMS_TAU_S * fs)).exp(),
     })
 }
@@ -154,6 +164,7 @@ fn metrics_of<const W: usize>(core: &Core<W>, l: usize, fs: f64, bands: Vec<Band
 #[derive(Clone)]
 struct SiteBands {
     dec: Decimation,
+    aa: AntiAlias,
     plan: Arc<WelchPlan>,
     work: WelchWork,
     welch: WelchChannel,
@@ -172,6 +183,7 @@ struct SiteBands {
 /// faster.
 #[derive(Clone)]
 pub struct SiteMeter {
+    spec: &'static WeightingSpec,
     fs: f64,
     coefs: Coefs,
     core: Core<1>,
@@ -181,6 +193,7 @@ pub struct SiteMeter {
 impl std::fmt::Debug for SiteMeter {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("SiteMeter")
+            .field("weighting", &self.spec.name)
             .field("sample_rate_hz", &self.fs)
             .field("settle_samples_left", &self.core.settle_left)
             .field("samples", &self.core.n)
@@ -190,23 +203,43 @@ impl std::fmt::Debug for SiteMeter {
 }
 
 impl SiteMeter {
-    /// A meter with one-third-octave band analysis.
+    /// A meter for the weighting `spec` with one-third-octave band analysis.
     ///
     /// `sample_rate_hz` in Hz (≥ 2500, see [`WeightingFilter::new`]); `settle_s`, in s, is the
     /// initial time left out of every metric while the filters settle (≥ 0; 1/f1 ≈ 0.16 s is
     /// the high-pass time scale, 1–2 s is a safe choice).
     ///
+    /// ```
+    /// use havsim_iso::{analog_magnitude, metrics::SiteMeter, weightings::W_H};
+    /// let fs = 10_000.0;
+    /// let mut meter = SiteMeter::new(&W_H, fs, 1.0)?;
+    /// let x: Vec<f64> = (0..(6.0 * fs) as usize)
+    ///     .map(|i| 2.0 * (2.0 * std::f64::consts::PI * 125.0 * i as f64 / fs).sin())
+    ///     .collect();
+    /// meter.process(&x);
+    /// let m = meter.finish();
+    /// let want = 2.0 / 2f64.sqrt() * analog_magnitude(&W_H, 125.0);
+    /// assert!((m.a_w_rms - want).abs() < 1e-3 * want);
+    /// assert_eq!(m.bands.len(), 24);
+    /// # Ok::<(), havsim_iso::IsoError>(())
+    /// ```
+    ///
     /// # Errors
-    /// [`IsoError::SampleRate`] or [`IsoError::SettleTime`].
-    pub fn new(sample_rate_hz: f64, settle_s: f64) -> Result<Self, IsoError> {
-        let mut m = Self::without_bands(sample_rate_hz, settle_s)?;
+    /// [`IsoError::SampleRate`], [`IsoError::SettleTime`] or [`IsoError::WeightingSpec`] (a
+    /// meter needs the two band-limiting sections first and 2 to 4 sections in all).
+    pub fn new(
+        spec: &'static WeightingSpec,
+        sample_rate_hz: f64,
+        settle_s: f64,
+    ) -> Result<Self, IsoError> {
+        let mut m = Self::without_bands(spec, sample_rate_hz, settle_s)?;
         let dec = Decimation::new(sample_rate_hz);
-        m.coefs = coefs(sample_rate_hz, Some(&dec))?;
         let plan = WelchPlan::get(WelchPlan::length_for(dec.rate_hz));
         m.bands = Some(Box::new(SiteBands {
             work: WelchWork::new(&plan),
             welch: WelchChannel::new(&plan),
             out: vec![[0.0]; CHUNK],
+            aa: dec.coefs(),
             dec,
             plan,
         }));
@@ -218,10 +251,15 @@ impl SiteMeter {
     ///
     /// # Errors
     /// As [`SiteMeter::new`].
-    pub fn without_bands(sample_rate_hz: f64, settle_s: f64) -> Result<Self, IsoError> {
-        let coefs = coefs(sample_rate_hz, None)?;
+    pub fn without_bands(
+        spec: &'static WeightingSpec,
+        sample_rate_hz: f64,
+        settle_s: f64,
+    ) -> Result<Self, IsoError> {
+        let coefs = coefs(spec, sample_rate_hz)?;
         check_settle(settle_s)?;
         Ok(Self {
+            spec,
             fs: sample_rate_hz,
             coefs,
             core: Core::new((settle_s * sample_rate_hz).round() as u64),
@@ -232,6 +270,11 @@ impl SiteMeter {
     /// The sample rate, Hz.
     pub fn sample_rate_hz(&self) -> f64 {
         self.fs
+    }
+
+    /// The weighting the meter applies.
+    pub fn spec(&self) -> &'static WeightingSpec {
+        self.spec
     }
 
     /// FFT bin width of the band analysis, Hz (`None` without bands).
@@ -259,31 +302,33 @@ impl SiteMeter {
     /// Feeds a block of raw (unweighted) site acceleration, m/s². Any block size; the result
     /// does not depend on how the signal is split into blocks.
     pub fn process(&mut self, block: &[f64]) {
-        // SAFETY: `[f64; 1]` has the size, alignment and validity of `f64`.
-        let xs: &[[f64; 1]] =
-            unsafe { std::slice::from_raw_parts(block.as_ptr().cast(), block.len()) };
+        let (xs, _) = block.as_chunks::<1>();
         match self.bands.as_deref_mut() {
-            None => self
-                .core
-                .feed::<false>(&self.coefs, Isa::Baseline, 1, xs, &mut [], |_, _| {}),
+            None => self.core.feed::<false>(
+                &self.coefs,
+                Isa::SCALAR,
+                Decimating::NONE,
+                xs,
+                &mut [],
+                |_, _| {},
+            ),
             Some(SiteBands {
                 dec,
+                aa,
                 plan,
                 work,
                 welch,
                 out,
             }) => {
                 let factor = dec.factor;
-                self.core.feed::<true>(
-                    &self.coefs,
-                    Isa::Baseline,
-                    factor as u64,
-                    xs,
-                    out,
-                    |o, first| {
+                let dec = Decimating {
+                    aa,
+                    factor: factor as u64,
+                };
+                self.core
+                    .feed::<true>(&self.coefs, Isa::SCALAR, dec, xs, out, |o, first| {
                         welch.push_lane(plan, work, o, 0, first, factor);
-                    },
-                );
+                    });
             }
         }
     }
@@ -293,7 +338,7 @@ impl SiteMeter {
     pub fn finish(&self) -> SiteMetrics {
         let bands = match &self.bands {
             None => Vec::new(),
-            Some(b) => b.welch.bands(&b.plan, &b.dec),
+            Some(b) => b.welch.bands(&b.plan, &b.dec, self.spec),
         };
         metrics_of(&self.core, 0, self.fs, bands)
     }
@@ -385,19 +430,24 @@ impl<const W: usize> Group<W> {
                     let k = CHUNK.min(len - pos);
                     let xs = &mut self.xs[..k];
                     src.fill(xs, self.first, self.used, pos);
-                    self.core.feed::<false>(c, isa, 1, xs, &mut [], |_, _| {});
+                    self.core
+                        .feed::<false>(c, isa, Decimating::NONE, xs, &mut [], |_, _| {});
                     pos += k;
                 }
             }
             Some(b) => {
                 let factor = b.dec.factor;
+                let dec = Decimating {
+                    aa: &b.aa,
+                    factor: factor as u64,
+                };
                 let chans = &mut b.welch[self.first..self.first + self.used];
                 while pos < len {
                     let k = CHUNK.min(len - pos);
                     let xs = &mut self.xs[..k];
                     src.fill(xs, self.first, self.used, pos);
                     self.core
-                        .feed::<true>(c, isa, factor as u64, xs, &mut self.out, |o, first| {
+                        .feed::<true>(c, isa, dec, xs, &mut self.out, |o, first| {
                             for (l, ch) in chans.iter_mut().enumerate() {
                                 ch.push_lane(&b.plan, &mut b.work, o, l, first, factor);
                             }
@@ -413,6 +463,7 @@ impl<const W: usize> Group<W> {
 #[derive(Clone)]
 struct BankBands {
     dec: Decimation,
+    aa: AntiAlias,
     plan: Arc<WelchPlan>,
     work: WelchWork,
     welch: Vec<WelchChannel>,
@@ -422,7 +473,8 @@ struct BankBands {
 /// (bit-identical: every channel goes through exactly the same floating-point operations), but
 /// with the filter states of 4 channels in one `[f64; 4]` array so that each operation is
 /// a SIMD instruction across channels. AVX2 is used when the CPU has it (detected at run time);
-/// otherwise the baseline build (SSE2 on x86_64: two channels per instruction).
+/// otherwise the portable build (SSE2 on x86_64: two channels per instruction);
+/// [`MeterBank::with_simd`] forces a set, e.g. to test each against the others.
 ///
 /// Input is planar ([`MeterBank::process`]: one slice per channel) or interleaved
 /// ([`MeterBank::process_interleaved`]). `process` allocates nothing. With bands, each channel
@@ -431,21 +483,23 @@ struct BankBands {
 ///
 /// ```
 /// use havsim_iso::metrics::{MeterBank, SiteMeter};
+/// use havsim_iso::weightings::W_H;
 /// let fs = 10_000.0;
 /// let sig: Vec<Vec<f64>> = (0..4)
 ///     .map(|c| (0..30_000).map(|i| ((i * (c + 3)) % 17) as f64 - 8.0).collect())
 ///     .collect();
-/// let mut bank = MeterBank::new(4, fs, 1.0, false)?;
+/// let mut bank = MeterBank::new(&W_H, 4, fs, 1.0, false)?;
 /// let planar: Vec<&[f64]> = sig.iter().map(|s| s.as_slice()).collect();
 /// bank.process(&planar);
 /// let m = bank.finish();
-/// let mut one = SiteMeter::without_bands(fs, 1.0)?;
+/// let mut one = SiteMeter::without_bands(&W_H, fs, 1.0)?;
 /// one.process(&sig[2]);
 /// assert_eq!(m[2], one.finish());
 /// # Ok::<(), havsim_iso::IsoError>(())
 /// ```
 #[derive(Clone)]
 pub struct MeterBank {
+    spec: &'static WeightingSpec,
     channels: usize,
     fs: f64,
     coefs: Coefs,
@@ -457,6 +511,7 @@ pub struct MeterBank {
 impl std::fmt::Debug for MeterBank {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("MeterBank")
+            .field("weighting", &self.spec.name)
             .field("channels", &self.channels)
             .field("sample_rate_hz", &self.fs)
             .field("bands", &self.bands.is_some())
@@ -466,19 +521,21 @@ impl std::fmt::Debug for MeterBank {
 }
 
 impl MeterBank {
-    /// `channels` meters at `sample_rate_hz` (Hz, ≥ 2500), dropping the first `settle_s`
-    /// seconds (as [`SiteMeter::new`]); `bands`: with the one-third-octave band analysis.
+    /// `channels` meters for the weighting `spec` at `sample_rate_hz` (Hz, ≥ 2500), dropping
+    /// the first `settle_s` seconds (as [`SiteMeter::new`]); `bands`: with the one-third-octave
+    /// band analysis.
     ///
     /// # Errors
-    /// [`IsoError::SampleRate`], [`IsoError::SettleTime`], or [`IsoError::Invalid`] for zero
-    /// channels.
+    /// [`IsoError::SampleRate`], [`IsoError::SettleTime`], [`IsoError::WeightingSpec`] (as
+    /// [`SiteMeter::new`]), or [`IsoError::Invalid`] for zero channels.
     pub fn new(
+        spec: &'static WeightingSpec,
         channels: usize,
         sample_rate_hz: f64,
         settle_s: f64,
         bands: bool,
     ) -> Result<Self, IsoError> {
-        WeightingFilter::new(Weighting::Wh, sample_rate_hz)?;
+        WeightingFilter::new(spec, sample_rate_hz)?;
         check_settle(settle_s)?;
         if channels == 0 {
             return Err(IsoError::Invalid(
@@ -490,22 +547,20 @@ impl MeterBank {
             .step_by(LANES)
             .map(|first| Group::new(first, (channels - first).min(LANES), settle, bands))
             .collect();
-        let (coefs, bands) = if bands {
+        let coefs = coefs(spec, sample_rate_hz)?;
+        let bands = bands.then(|| {
             let dec = Decimation::new(sample_rate_hz);
             let plan = WelchPlan::get(WelchPlan::length_for(dec.rate_hz));
-            (
-                coefs(sample_rate_hz, Some(&dec))?,
-                Some(Box::new(BankBands {
-                    work: WelchWork::new(&plan),
-                    welch: (0..channels).map(|_| WelchChannel::new(&plan)).collect(),
-                    dec,
-                    plan,
-                })),
-            )
-        } else {
-            (coefs(sample_rate_hz, None)?, None)
-        };
+            Box::new(BankBands {
+                work: WelchWork::new(&plan),
+                welch: (0..channels).map(|_| WelchChannel::new(&plan)).collect(),
+                aa: dec.coefs(),
+                dec,
+                plan,
+            })
+        });
         Ok(Self {
+            spec,
             channels,
             fs: sample_rate_hz,
             coefs,
@@ -525,13 +580,31 @@ impl MeterBank {
         self.fs
     }
 
-    /// The SIMD instruction set in use ("avx2" or "baseline").
-    pub fn simd(&self) -> &'static str {
-        match self.isa {
-            Isa::Baseline => "baseline",
-            #[cfg(target_arch = "x86_64")]
-            Isa::Avx2 => "avx2",
-        }
+    /// The weighting the meters apply.
+    pub fn spec(&self) -> &'static WeightingSpec {
+        self.spec
+    }
+
+    /// The SIMD instruction set in use.
+    pub fn simd(&self) -> Simd {
+        self.isa.simd()
+    }
+
+    /// The bank with its instruction set forced to `simd` instead of the detected one (every
+    /// set gives bit-identical results; this is for tests and benchmarks).
+    ///
+    /// ```
+    /// use havsim_iso::{Simd, metrics::MeterBank, weightings::W_H};
+    /// let bank = MeterBank::new(&W_H, 2, 10_000.0, 1.0, false)?.with_simd(Simd::Scalar)?;
+    /// assert_eq!(bank.simd(), Simd::Scalar);
+    /// # Ok::<(), havsim_iso::IsoError>(())
+    /// ```
+    ///
+    /// # Errors
+    /// [`IsoError::SimdUnavailable`] if this CPU does not have `simd`.
+    pub fn with_simd(mut self, simd: Simd) -> Result<Self, IsoError> {
+        self.isa = Isa::forced(simd).ok_or(IsoError::SimdUnavailable { simd })?;
+        Ok(self)
     }
 
     /// FFT bin width of the band analysis, Hz (`None` without bands).
@@ -611,7 +684,7 @@ impl MeterBank {
         for l in 0..g.used {
             let bands = match &self.bands {
                 None => Vec::new(),
-                Some(b) => b.welch[g.first + l].bands(&b.plan, &b.dec),
+                Some(b) => b.welch[g.first + l].bands(&b.plan, &b.dec, self.spec),
             };
             out.push(metrics_of(&g.core, l, self.fs, bands));
         }

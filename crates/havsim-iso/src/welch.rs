@@ -7,7 +7,7 @@
 
 use crate::antialias::Decimation;
 use crate::metrics::{Band, MAX_BIN_WIDTH_HZ, third_octave_bands};
-use crate::{F1_HZ, Weighting, analog_magnitude};
+use crate::{WeightingSpec, analog_magnitude};
 use realfft::num_complex::Complex;
 use realfft::{RealFftPlanner, RealToComplex};
 use std::sync::{Arc, Mutex, OnceLock};
@@ -184,8 +184,13 @@ impl WelchChannel {
 
     /// The 24 bands from the accumulated spectrum. Each bin is divided by the anti-alias
     /// filter's exact |H(f)|² (so its passband ripple does not bias the bands) and, for
-    /// `weighted_rms`, multiplied by the exact analog |W_h(f)|².
-    pub(crate) fn bands(&self, plan: &WelchPlan, dec: &Decimation) -> Vec<Band> {
+    /// `weighted_rms`, multiplied by the exact analog |W(f)|² of `spec`.
+    pub(crate) fn bands(
+        &self,
+        plan: &WelchPlan,
+        dec: &Decimation,
+        spec: &WeightingSpec,
+    ) -> Vec<Band> {
         let (p, df) = self.bin_power(plan, dec.rate_hz);
         let mut bands = third_octave_bands();
         for b in &mut bands {
@@ -202,7 +207,8 @@ impl WelchChannel {
                 }
                 let part = pk * (hi - lo) / df / dec.mag2(f);
                 ms += part;
-                wms += part * analog_magnitude(Weighting::Wh, f.max(F1_HZ * 1e-3)).powi(2);
+                // f > 5 Hz here: the lowest band edge is 5.6 Hz and bins are ≤ 0.25 Hz wide.
+                wms += part * analog_magnitude(spec, f).powi(2);
             }
             b.rms = ms.sqrt();
             b.weighted_rms = wms.sqrt();

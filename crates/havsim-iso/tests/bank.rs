@@ -2,6 +2,7 @@
 
 use havsim_iso::IsoError;
 use havsim_iso::metrics::{MeterBank, SiteMeter, SiteMetrics};
+use havsim_iso::weightings::W_H;
 use std::f64::consts::PI;
 
 /// Channel c: deterministic noise plus a tone, different per channel.
@@ -75,16 +76,16 @@ fn bank_equals_independent_site_meters() {
         let n = (secs * fs) as usize;
         for &k in ks {
             let sig: Vec<Vec<f64>> = (0..k).map(|c| signal(c, n, fs)).collect();
-            let mut bank = MeterBank::new(k, fs, 0.5, bands).unwrap();
+            let mut bank = MeterBank::new(&W_H, k, fs, 0.5, bands).unwrap();
             assert_eq!(bank.channels(), k);
             feed_bank(&mut bank, &sig, 1000);
             let got = bank.finish();
             assert_eq!(got.len(), k);
             for (c, s) in sig.iter().enumerate() {
                 let mut m = if bands {
-                    SiteMeter::new(fs, 0.5).unwrap()
+                    SiteMeter::new(&W_H, fs, 0.5).unwrap()
                 } else {
-                    SiteMeter::without_bands(fs, 0.5).unwrap()
+                    SiteMeter::without_bands(&W_H, fs, 0.5).unwrap()
                 };
                 for b in s.chunks(777) {
                     m.process(b);
@@ -101,16 +102,16 @@ fn bank_is_block_size_independent_and_planar_equals_interleaved() {
     let (fs, k) = (10_000.0, 6);
     let n = 90_000;
     let sig: Vec<Vec<f64>> = (0..k).map(|c| signal(c, n, fs)).collect();
-    let mut whole = MeterBank::new(k, fs, 0.3, true).unwrap();
+    let mut whole = MeterBank::new(&W_H, k, fs, 0.3, true).unwrap();
     feed_bank(&mut whole, &sig, n);
     let want = whole.finish();
     for block in [1usize, 7, 256, 1023, 4097] {
-        let mut b = MeterBank::new(k, fs, 0.3, true).unwrap();
+        let mut b = MeterBank::new(&W_H, k, fs, 0.3, true).unwrap();
         feed_bank(&mut b, &sig, block);
         assert_eq!(b.finish(), want, "block {block}");
     }
     let frames: Vec<f64> = (0..n).flat_map(|i| sig.iter().map(move |s| s[i])).collect();
-    let mut inter = MeterBank::new(k, fs, 0.3, true).unwrap();
+    let mut inter = MeterBank::new(&W_H, k, fs, 0.3, true).unwrap();
     for f in frames.chunks(k * 333) {
         inter.process_interleaved(f);
     }
@@ -120,28 +121,28 @@ fn bank_is_block_size_independent_and_planar_equals_interleaved() {
 #[test]
 fn bank_rejects_bad_arguments() {
     assert!(matches!(
-        MeterBank::new(4, 1000.0, 1.0, true).unwrap_err(),
+        MeterBank::new(&W_H, 4, 1000.0, 1.0, true).unwrap_err(),
         IsoError::SampleRate { .. }
     ));
     assert!(matches!(
-        MeterBank::new(4, 10_000.0, -1.0, true).unwrap_err(),
+        MeterBank::new(&W_H, 4, 10_000.0, -1.0, true).unwrap_err(),
         IsoError::SettleTime { .. }
     ));
-    let e = MeterBank::new(0, 10_000.0, 1.0, false).unwrap_err();
+    let e = MeterBank::new(&W_H, 0, 10_000.0, 1.0, false).unwrap_err();
     assert!(e.to_string().contains("at least one channel"), "{e}");
 }
 
 #[test]
 #[should_panic(expected = "one input slice per channel")]
 fn bank_panics_on_wrong_channel_count() {
-    let mut b = MeterBank::new(3, 10_000.0, 0.0, false).unwrap();
+    let mut b = MeterBank::new(&W_H, 3, 10_000.0, 0.0, false).unwrap();
     b.process(&[&[0.0; 10], &[0.0; 10]]);
 }
 
 #[test]
 #[should_panic(expected = "same length")]
 fn bank_panics_on_ragged_blocks() {
-    let mut b = MeterBank::new(2, 10_000.0, 0.0, false).unwrap();
+    let mut b = MeterBank::new(&W_H, 2, 10_000.0, 0.0, false).unwrap();
     b.process(&[&[0.0; 10], &[0.0; 9]]);
 }
 
@@ -151,10 +152,10 @@ fn bank_memory_and_traits() {
     send_sync::<MeterBank>();
     for fs in [10_000.0, 20_000.0, 51_200.0] {
         let k = 12;
-        let b = MeterBank::new(k, fs, 1.0, true).unwrap();
+        let b = MeterBank::new(&W_H, k, fs, 1.0, true).unwrap();
         let per = b.heap_bytes() / k;
         assert!(per < 400_000, "fs {fs}: {per} bytes per channel");
-        let plain = MeterBank::new(k, fs, 1.0, false).unwrap();
+        let plain = MeterBank::new(&W_H, k, fs, 1.0, false).unwrap();
         assert!(plain.heap_bytes() / k < 4_000);
         assert!(b.bin_width_hz().unwrap() <= 0.25);
         assert!(plain.bin_width_hz().is_none());

@@ -1,7 +1,8 @@
 //! ISO 10819 test spectra and transmissibility.
 
+use havsim_iso::analog_magnitude;
 use havsim_iso::iso10819::*;
-use havsim_iso::{Weighting, analog_magnitude};
+use havsim_iso::weightings::W_H;
 
 #[test]
 fn spectra_definitions() {
@@ -65,7 +66,7 @@ fn weighted_rms_matches_independent_integral() {
     let ms: f64 = (0..200_000)
         .map(|i| {
             let f = (i as f64 + 0.5) * df;
-            s.psd(f) * analog_magnitude(Weighting::Wh, f).powi(2) * df
+            s.psd(f) * analog_magnitude(&W_H, f).powi(2) * df
         })
         .sum();
     assert!((ms.sqrt() / s.weighted_rms() - 1.0).abs() < 2e-3);

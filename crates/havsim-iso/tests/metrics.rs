@@ -1,7 +1,8 @@
 //! SiteMeter: r.m.s., settle, block independence, MTVV, bands.
 
 use havsim_iso::metrics::{N_BANDS, SiteMeter, SiteMetrics, third_octave_bands};
-use havsim_iso::{IsoError, Weighting, analog_magnitude};
+use havsim_iso::weightings::{W_H, W_H_BAND_LIMITED};
+use havsim_iso::{IsoError, analog_magnitude};
 use std::f64::consts::PI;
 
 fn sine(fs: f64, f: f64, amp: f64, secs: f64) -> Vec<f64> {
@@ -42,10 +43,10 @@ fn sine_rms_is_a_over_root2_times_weighting() {
         (500.0, 50.0),
         (1250.0, 20.0),
     ] {
-        let mut m = SiteMeter::without_bands(fs, 1.0).unwrap();
+        let mut m = SiteMeter::without_bands(&W_H, fs, 1.0).unwrap();
         let r = run(&mut m, &sine(fs, f, amp, 11.0), 4096);
-        let aw = amp / 2f64.sqrt() * analog_magnitude(Weighting::Wh, f);
-        let abl = amp / 2f64.sqrt() * analog_magnitude(Weighting::WhBandLimited, f);
+        let aw = amp / 2f64.sqrt() * analog_magnitude(&W_H, f);
+        let abl = amp / 2f64.sqrt() * analog_magnitude(&W_H_BAND_LIMITED, f);
         assert!(
             (r.a_w_rms / aw - 1.0).abs() < 1e-3,
             "{f}: {} vs {aw}",
@@ -82,9 +83,9 @@ fn settle_drops_the_first_samples() {
     for v in &mut x[1000..1100] {
         *v += 1.0e4;
     }
-    let mut with = SiteMeter::without_bands(fs, 2.0).unwrap();
+    let mut with = SiteMeter::without_bands(&W_H, fs, 2.0).unwrap();
     let r = run(&mut with, &x, 1000);
-    let clean = 2.0 / 2f64.sqrt() * analog_magnitude(Weighting::Wh, 80.0);
+    let clean = 2.0 / 2f64.sqrt() * analog_magnitude(&W_H, 80.0);
     assert!(
         (r.a_w_rms / clean - 1.0).abs() < 1e-3,
         "{} vs {clean}",
@@ -93,12 +94,12 @@ fn settle_drops_the_first_samples() {
     assert!(r.peak_w < 1.01 * clean * 2f64.sqrt());
     assert!((r.duration_s - 10.0).abs() < 1e-9);
     // Without settle the shock dominates.
-    let mut without = SiteMeter::without_bands(fs, 0.0).unwrap();
+    let mut without = SiteMeter::without_bands(&W_H, fs, 0.0).unwrap();
     let r0 = run(&mut without, &x, 1000);
     assert!(r0.peak_w > 100.0 * r.peak_w);
     assert!((r0.duration_s - 12.0).abs() < 1e-9);
     // A signal shorter than the settling time evaluates nothing.
-    let mut short = SiteMeter::new(fs, 20.0).unwrap();
+    let mut short = SiteMeter::new(&W_H, fs, 20.0).unwrap();
     let rs = run(&mut short, &x, 1000);
     assert_eq!((rs.samples, rs.a_w_rms, rs.mtvv), (0, 0.0, 0.0));
     assert_eq!(rs.bands.len(), N_BANDS);
@@ -109,10 +110,10 @@ fn settle_drops_the_first_samples() {
 fn block_size_independent() {
     let fs = 10_000.0;
     let x: Vec<f64> = noise(200_000, 7);
-    let mut a = SiteMeter::new(fs, 0.5).unwrap();
+    let mut a = SiteMeter::new(&W_H, fs, 0.5).unwrap();
     let ra = run(&mut a, &x, x.len());
     for block in [1usize, 7, 1000, 65_537] {
-        let mut b = SiteMeter::new(fs, 0.5).unwrap();
+        let mut b = SiteMeter::new(&W_H, fs, 0.5).unwrap();
         let rb = run(&mut b, &x, block);
         let close = |p: f64, q: f64| (p - q).abs() <= 1e-12 * p.abs().max(q.abs()).max(1e-300);
         assert!(close(ra.a_w_rms, rb.a_w_rms) && close(ra.a_bl_rms, rb.a_bl_rms));
@@ -145,9 +146,9 @@ fn mtvv_of_a_burst() {
     let mut x = vec![0.0; quiet];
     x.extend((0..nb).map(|i| env(i) * amp * (2.0 * PI * f * i as f64 / fs).sin()));
     x.extend(vec![0.0; quiet]);
-    let mut m = SiteMeter::without_bands(fs, 1.0).unwrap();
+    let mut m = SiteMeter::without_bands(&W_H, fs, 1.0).unwrap();
     let r = run(&mut m, &x, 512);
-    let a_burst = amp / 2f64.sqrt() * analog_magnitude(Weighting::Wh, f);
+    let a_burst = amp / 2f64.sqrt() * analog_magnitude(&W_H, f);
     // Expected: exponential running mean square (τ = 1 s) of the envelope's power,
     // ms(t) = (1/τ)∫ a_burst²·e(ξ)²·exp(−(t − ξ)/τ) dξ, integrated in closed steps.
     let (decay, dt) = ((-1.0 / fs).exp(), 1.0 / fs);
@@ -202,7 +203,7 @@ fn band_edges_are_base_10() {
 #[test]
 fn sine_lands_in_its_band() {
     let fs = 10_000.0;
-    let mut m = SiteMeter::new(fs, 1.0).unwrap();
+    let mut m = SiteMeter::new(&W_H, fs, 1.0).unwrap();
     assert!(m.bin_width_hz().unwrap() <= 0.25);
     // Superpose sines in bands far enough apart to check each independently.
     let tones = [
@@ -228,7 +229,7 @@ fn sine_lands_in_its_band() {
             "{f} Hz: band rms {} vs {want}",
             b.rms
         );
-        let ww = want * analog_magnitude(Weighting::Wh, f);
+        let ww = want * analog_magnitude(&W_H, f);
         assert!(
             (b.weighted_rms / ww - 1.0).abs() < 0.01,
             "{f}: {} vs {ww}",
@@ -253,7 +254,7 @@ fn sine_lands_in_its_band() {
 fn short_signal_still_gets_bands() {
     // Shorter than one Welch segment: a single periodogram of what there is.
     let fs = 10_000.0;
-    let mut m = SiteMeter::new(fs, 0.0).unwrap();
+    let mut m = SiteMeter::new(&W_H, fs, 0.0).unwrap();
     let r = run(&mut m, &sine(fs, 80.0, 3.0, 2.0), 777);
     let b = &r.bands[11];
     assert_eq!(b.nominal_hz, 80.0);
@@ -268,7 +269,7 @@ fn short_signal_still_gets_bands() {
 fn band_powers_add_up_for_broadband_noise() {
     let fs = 10_000.0;
     let x = noise((121.0 * fs) as usize, 42);
-    let mut m = SiteMeter::new(fs, 1.0).unwrap();
+    let mut m = SiteMeter::new(&W_H, fs, 1.0).unwrap();
     let r = run(&mut m, &x, 8192);
     let sum_bl: f64 = r.bands.iter().map(|b| b.rms * b.rms).sum();
     let sum_w: f64 = r
@@ -288,11 +289,11 @@ fn band_powers_add_up_for_broadband_noise() {
 #[test]
 fn rejects_bad_arguments() {
     assert!(matches!(
-        SiteMeter::new(1000.0, 1.0).unwrap_err(),
+        SiteMeter::new(&W_H, 1000.0, 1.0).unwrap_err(),
         IsoError::SampleRate { .. }
     ));
     for s in [-1.0, f64::NAN, f64::INFINITY] {
-        let e = SiteMeter::without_bands(10_000.0, s).unwrap_err();
+        let e = SiteMeter::without_bands(&W_H, 10_000.0, s).unwrap_err();
         assert!(matches!(e, IsoError::SettleTime { .. }));
         assert!(e.to_string().contains("settling time"));
     }
@@ -310,7 +311,7 @@ fn state_is_small_and_sendable() {
 #[test]
 fn tone_at_1250_hz_lands_in_the_top_band() {
     for fs in [10_000.0, 20_000.0, 48_000.0] {
-        let mut m = SiteMeter::new(fs, 1.0).unwrap();
+        let mut m = SiteMeter::new(&W_H, fs, 1.0).unwrap();
         assert!(m.bin_width_hz().unwrap() <= 0.25);
         let r = run(&mut m, &sine(fs, 1250.0, 4.0, 13.0), 4096);
         let b = &r.bands[23];
@@ -320,7 +321,7 @@ fn tone_at_1250_hz_lands_in_the_top_band() {
             "fs {fs}: 1250 band {} vs {want}",
             b.rms
         );
-        let ww = want * analog_magnitude(Weighting::Wh, 1250.0);
+        let ww = want * analog_magnitude(&W_H, 1250.0);
         assert!((b.weighted_rms / ww - 1.0).abs() < 0.01, "fs {fs}");
         // And little of it anywhere else (Hann leakage into the 1000 Hz band only).
         let others: f64 = r.bands[..23].iter().map(|b| b.rms * b.rms).sum();
@@ -334,7 +335,7 @@ fn tone_at_1250_hz_lands_in_the_top_band() {
 #[test]
 fn tones_above_the_top_band_do_not_leak_into_it() {
     for fs in [10_000.0, 20_000.0, 48_000.0] {
-        let probe = SiteMeter::new(fs, 1.0).unwrap();
+        let probe = SiteMeter::new(&W_H, fs, 1.0).unwrap();
         let fd = probe.band_sample_rate_hz().unwrap();
         assert!(fd < fs / 1.9, "fs {fs}: decimated to {fd}");
         let tones = [
@@ -345,7 +346,7 @@ fn tones_above_the_top_band_do_not_leak_into_it() {
             (2.0 * fd - 1250.0, 1e-3),
         ];
         for (f, tol) in tones.into_iter().filter(|t| t.0 < 0.45 * fs) {
-            let mut m = SiteMeter::new(fs, 1.0).unwrap();
+            let mut m = SiteMeter::new(&W_H, fs, 1.0).unwrap();
             let amp = 10.0;
             let r = run(&mut m, &sine(fs, f, amp, 13.0), 4096);
             let top = r.bands[23].rms;
@@ -373,7 +374,7 @@ fn band_memory_is_under_1_mb_at_every_rate() {
         2_500.0, 5_000.0, 6_400.0, 7_000.0, 8_000.0, 10_000.0, 12_000.0, 16_000.0, 20_000.0,
         25_600.0, 44_100.0, 48_000.0, 51_200.0,
     ] {
-        let m = SiteMeter::new(fs, 1.0).unwrap();
+        let m = SiteMeter::new(&W_H, fs, 1.0).unwrap();
         let bytes = m.heap_bytes();
         println!(
             "fs {fs}: band rate {:.1} Hz, bins {:.3} Hz, {bytes} bytes",
@@ -382,6 +383,11 @@ fn band_memory_is_under_1_mb_at_every_rate() {
         );
         assert!(m.bin_width_hz().unwrap() <= 0.25);
         assert!(bytes <= 1_000_000, "fs {fs}: {bytes} bytes");
-        assert_eq!(SiteMeter::without_bands(fs, 1.0).unwrap().heap_bytes(), 0);
+        assert_eq!(
+            SiteMeter::without_bands(&W_H, fs, 1.0)
+                .unwrap()
+                .heap_bytes(),
+            0
+        );
     }
 }

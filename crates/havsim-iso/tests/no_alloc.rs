@@ -1,7 +1,8 @@
 //! The hot loops allocate nothing (counted with a global allocator).
 
+use havsim_iso::WeightingFilter;
 use havsim_iso::metrics::{MeterBank, SiteMeter};
-use havsim_iso::{Weighting, WeightingFilter};
+use havsim_iso::weightings::W_H;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -28,11 +29,11 @@ fn process_does_not_allocate() {
         .map(|i| ((i % 97) as f64 - 48.0) / 10.0)
         .collect();
     let mut y = x.clone();
-    let mut filt = WeightingFilter::new(Weighting::Wh, fs).unwrap();
-    let mut with_bands = SiteMeter::new(fs, 1.0).unwrap();
-    let mut plain = SiteMeter::without_bands(fs, 1.0).unwrap();
-    let mut bank = MeterBank::new(5, fs, 1.0, true).unwrap();
-    let mut plain_bank = MeterBank::new(12, fs, 1.0, false).unwrap();
+    let mut filt = WeightingFilter::new(&W_H, fs).unwrap();
+    let mut with_bands = SiteMeter::new(&W_H, fs, 1.0).unwrap();
+    let mut plain = SiteMeter::without_bands(&W_H, fs, 1.0).unwrap();
+    let mut bank = MeterBank::new(&W_H, 5, fs, 1.0, true).unwrap();
+    let mut plain_bank = MeterBank::new(&W_H, 12, fs, 1.0, false).unwrap();
     let planar5: Vec<&[f64]> = vec![&x; 5];
     let planar12: Vec<&[f64]> = vec![&x; 12];
     let frames: Vec<f64> = x.iter().flat_map(|&v| [v; 5]).collect();

@@ -1,6 +1,7 @@
 //! W_h and W_h-bl: the analog reference and the digital filter's accuracy.
 
-use havsim_iso::{IsoError, Weighting, WeightingFilter, analog_magnitude, analog_response};
+use havsim_iso::weightings::{W_H, W_H_BAND_LIMITED};
+use havsim_iso::{IsoError, WeightingFilter, WeightingSpec, analog_magnitude, analog_response};
 use std::f64::consts::PI;
 
 /// ISO 5349-1 Table A.2 weighting factors at the nominal one-third-octave centres.
@@ -47,7 +48,7 @@ fn analog_reproduces_iso_5349_table() {
     // parameters, iso.md).
     let mut worst: f64 = 0.0;
     for ((nominal, w), f) in TABLE.iter().zip(centres()) {
-        let got = analog_magnitude(Weighting::Wh, f);
+        let got = analog_magnitude(&W_H, f);
         let rel = (got / w - 1.0).abs();
         worst = worst.max(rel);
         assert!(
@@ -66,26 +67,29 @@ fn analog_reproduces_iso_5349_table() {
 fn analog_reference_point() {
     let f = 500.0 / (2.0 * PI);
     assert!((f - 79.577).abs() < 1e-3);
-    let m = analog_magnitude(Weighting::Wh, f);
+    let m = analog_magnitude(&W_H, f);
     assert!((m - 0.2020).abs() < 0.00005, "|W_h(79.577 Hz)| = {m}");
 }
 
 #[test]
 fn analog_band_limited_is_flat_mid_band_and_3db_at_corners() {
-    let m = analog_magnitude(Weighting::WhBandLimited, 89.0);
+    let m = analog_magnitude(&W_H_BAND_LIMITED, 89.0);
     assert!((m - 1.0).abs() < 1e-3, "{m}");
-    for f in [havsim_iso::F1_HZ, havsim_iso::F2_HZ] {
-        let m = analog_magnitude(Weighting::WhBandLimited, f);
+    for f in [
+        havsim_iso::weightings::wh::F1_HZ,
+        havsim_iso::weightings::wh::F2_HZ,
+    ] {
+        let m = analog_magnitude(&W_H_BAND_LIMITED, f);
         assert!((m - 0.5f64.sqrt()).abs() < 3e-3, "{f}: {m}");
     }
-    assert_eq!(analog_magnitude(Weighting::Wh, 0.0), 0.0);
+    assert_eq!(analog_magnitude(&W_H, 0.0), 0.0);
     // Conjugate symmetry.
-    let (re, im) = analog_response(Weighting::Wh, 40.0);
-    let (re2, im2) = analog_response(Weighting::Wh, -40.0);
+    let (re, im) = analog_response(&W_H, 40.0);
+    let (re2, im2) = analog_response(&W_H, -40.0);
     assert_eq!((re, -im), (re2, im2));
 }
 
-fn worst_centre_error(w: Weighting, fs: f64) -> (f64, f64) {
+fn worst_centre_error(w: &'static WeightingSpec, fs: f64) -> (f64, f64) {
     let filt = WeightingFilter::new(w, fs).unwrap();
     let mut worst = (0.0f64, 0.0);
     for f in centres() {
@@ -99,7 +103,7 @@ fn worst_centre_error(w: Weighting, fs: f64) -> (f64, f64) {
 
 #[test]
 fn digital_within_1_percent_at_every_centre_for_fs_10k_and_up() {
-    for w in [Weighting::Wh, Weighting::WhBandLimited] {
+    for w in [&W_H, &W_H_BAND_LIMITED] {
         for fs in RATES {
             let (e, f) = worst_centre_error(w, fs);
             println!("{w:?} fs = {fs} Hz: worst {:+.4} % at {f:.1} Hz", e * 100.0);
@@ -115,7 +119,7 @@ fn digital_within_1_percent_at_every_centre_for_fs_10k_and_up() {
 #[test]
 fn digital_far_inside_1_percent_at_10k_and_up() {
     // The design is much better than the 1 % target: guard the measured figure.
-    for w in [Weighting::Wh, Weighting::WhBandLimited] {
+    for w in [&W_H, &W_H_BAND_LIMITED] {
         for fs in RATES {
             let (e, f) = worst_centre_error(w, fs);
             assert!(
@@ -130,7 +134,7 @@ fn digital_far_inside_1_percent_at_10k_and_up() {
 #[test]
 fn digital_inside_iso_8041_tolerances_at_5k_and_2k5() {
     for fs in [5000.0, 2500.0] {
-        for w in [Weighting::Wh, Weighting::WhBandLimited] {
+        for w in [&W_H, &W_H_BAND_LIMITED] {
             let filt = WeightingFilter::new(w, fs).unwrap();
             let mut f = 3.98;
             while f <= 1995.0 {
@@ -150,7 +154,7 @@ fn digital_inside_iso_8041_tolerances_at_5k_and_2k5() {
         }
     }
     // At 5 kHz the centres are still inside 1 %.
-    for w in [Weighting::Wh, Weighting::WhBandLimited] {
+    for w in [&W_H, &W_H_BAND_LIMITED] {
         let (e, f) = worst_centre_error(w, 5000.0);
         println!("{w:?} fs = 5000 Hz: worst {:+.4} % at {f:.1} Hz", e * 100.0);
         assert!(e.abs() < 0.01);
@@ -158,7 +162,7 @@ fn digital_inside_iso_8041_tolerances_at_5k_and_2k5() {
 }
 
 /// Drive the filter with a long sine; amplitude of the settled output.
-fn sine_gain(w: Weighting, fs: f64, f: f64) -> f64 {
+fn sine_gain(w: &'static WeightingSpec, fs: f64, f: f64) -> f64 {
     let mut filt = WeightingFilter::new(w, fs).unwrap();
     let settle = (1.0 * fs) as usize;
     // An integer number of periods, at least 0.5 s.
@@ -175,7 +179,7 @@ fn sine_gain(w: Weighting, fs: f64, f: f64) -> f64 {
 #[test]
 fn steady_sine_through_filter_matches_analog() {
     for fs in [10_000.0, 20_000.0, 48_000.0] {
-        for w in [Weighting::Wh, Weighting::WhBandLimited] {
+        for w in [&W_H, &W_H_BAND_LIMITED] {
             for f in [6.3, 16.0, 79.577, 400.0, 1000.0, 1250.0] {
                 let g = sine_gain(w, fs, f);
                 let a = analog_magnitude(w, f);
@@ -193,7 +197,7 @@ fn steady_sine_through_filter_matches_analog() {
 fn transfer_function_matches_impulse_response() {
     // The reported digital response is that of the filter that runs.
     let fs = 10_000.0;
-    let mut filt = WeightingFilter::new(Weighting::Wh, fs).unwrap();
+    let mut filt = WeightingFilter::new(&W_H, fs).unwrap();
     let n = 1 << 16;
     let mut h = vec![0.0; n];
     h[0] = 1.0;
@@ -205,9 +209,7 @@ fn transfer_function_matches_impulse_response() {
             re += v * (om * k as f64).cos();
             im -= v * (om * k as f64).sin();
         }
-        let (dre, dim) = WeightingFilter::new(Weighting::Wh, fs)
-            .unwrap()
-            .digital_response(f);
+        let (dre, dim) = WeightingFilter::new(&W_H, fs).unwrap().digital_response(f);
         assert!((re - dre).abs() < 1e-6 && (im - dim).abs() < 1e-6, "{f}");
     }
 }
@@ -219,10 +221,10 @@ fn block_size_independent_and_reset() {
         .map(|i| ((i * 7919) % 1000) as f64 / 500.0 - 1.0)
         .collect();
     let mut one = x.clone();
-    let mut f1 = WeightingFilter::new(Weighting::Wh, fs).unwrap();
+    let mut f1 = WeightingFilter::new(&W_H, fs).unwrap();
     f1.process(&mut one);
     let mut split = x.clone();
-    let mut f2 = WeightingFilter::new(Weighting::Wh, fs).unwrap();
+    let mut f2 = WeightingFilter::new(&W_H, fs).unwrap();
     let mut start = 0;
     for (i, len) in [0usize, 1, 2, 3, 17, 1000, 4096].iter().cycle().enumerate() {
         if start >= split.len() || i > 10_000 {
@@ -235,7 +237,7 @@ fn block_size_independent_and_reset() {
     assert_eq!(start, split.len());
     assert_eq!(one, split);
     // Sample-wise API agrees too.
-    let mut f3 = WeightingFilter::new(Weighting::Wh, fs).unwrap();
+    let mut f3 = WeightingFilter::new(&W_H, fs).unwrap();
     let y: Vec<f64> = x.iter().map(|&v| f3.process_sample(v)).collect();
     assert_eq!(one, y);
     // Reset returns to the fresh state.
@@ -248,12 +250,12 @@ fn block_size_independent_and_reset() {
 #[test]
 fn rejects_bad_sample_rates_with_clear_message() {
     for fs in [0.0, 2499.9, -48_000.0, f64::NAN, f64::INFINITY] {
-        let e = WeightingFilter::new(Weighting::Wh, fs).unwrap_err();
+        let e = WeightingFilter::new(&W_H, fs).unwrap_err();
         assert!(matches!(e, IsoError::SampleRate { .. }));
         let msg = e.to_string();
         assert!(msg.contains("2500") && msg.contains("sample rate"), "{msg}");
     }
-    assert!(WeightingFilter::new(Weighting::WhBandLimited, 2500.0).is_ok());
+    assert!(WeightingFilter::new(&W_H_BAND_LIMITED, 2500.0).is_ok());
 }
 
 #[test]
@@ -266,10 +268,10 @@ fn phase_differs_from_analog_by_a_pure_time_shift() {
     // The digital phase leads the analog by an almost constant time advance (≈ 1.05 samples),
     // which changes no metric: after removing it the phase is within 1° at every centre.
     for fs in [10_000.0, 20_000.0, 48_000.0] {
-        let filt = WeightingFilter::new(Weighting::Wh, fs).unwrap();
+        let filt = WeightingFilter::new(&W_H, fs).unwrap();
         let phase_err = |f: f64| {
             let (a, b) = filt.digital_response(f);
-            let (c, d) = analog_response(Weighting::Wh, f);
+            let (c, d) = analog_response(&W_H, f);
             (b.atan2(a) - d.atan2(c) + PI).rem_euclid(2.0 * PI) - PI
         };
         let advance_s = phase_err(100.0) / (2.0 * PI * 100.0);

@@ -19,7 +19,8 @@
 use std::fmt;
 use std::str::FromStr;
 
-use havsim_iso::{Weighting, WeightingFilter};
+use havsim_iso::WeightingFilter;
+use havsim_iso::weightings::W_H;
 
 use crate::dsp::{Biquad, Chain, Gauss, Osc};
 use crate::error::SignalError;
@@ -729,7 +730,7 @@ impl Synth {
         let settle = ((params.settle_s * fs).round() as u64).min(frames.saturating_sub(1));
         let mut filter = match level {
             Level::Weighted(_) => Some(
-                WeightingFilter::new(Weighting::Wh, fs)
+                WeightingFilter::new(&W_H, fs)
                     .map_err(|e| SignalError::Weighting(e.to_string()))?,
             ),
             Level::Unweighted(_) => None,
@@ -870,9 +871,7 @@ mod tests {
 
     fn weighted_rms(x: &[f64], fs: f64) -> f64 {
         let mut y = x.to_vec();
-        WeightingFilter::new(Weighting::Wh, fs)
-            .unwrap()
-            .process(&mut y);
+        WeightingFilter::new(&W_H, fs).unwrap().process(&mut y);
         (y.iter().map(|v| v * v).sum::<f64>() / y.len() as f64).sqrt()
     }
 
@@ -928,7 +927,7 @@ mod tests {
         let mut s = Synth::new(Profile::Drill, params).unwrap();
         let sig = read_all(&mut s).unwrap();
         let mut y = sig.data.clone();
-        WeightingFilter::new(Weighting::Wh, 20_000.0)
+        WeightingFilter::new(&W_H, 20_000.0)
             .unwrap()
             .process(&mut y);
         let aw = rms(&y[10_000..]);

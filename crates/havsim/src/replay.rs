@@ -8,6 +8,7 @@
 //! metering of the previous block runs on another.
 
 use havsim_iso::metrics::{MeterBank, SiteMeter, SiteMetrics};
+use havsim_iso::weightings::W_H;
 use havsim_model::{Model, Site};
 use havsim_signal::SignalSource;
 use havsim_sim::{Integrator, MultiSimulator, Simulator};
@@ -332,9 +333,9 @@ pub const MAX_ROWS: usize = 63;
 
 fn meter(fs: f64, settle: f64, bands: bool) -> Result<SiteMeter, JobError> {
     Ok(if bands {
-        SiteMeter::new(fs, settle)?
+        SiteMeter::new(&W_H, fs, settle)?
     } else {
-        SiteMeter::without_bands(fs, settle)?
+        SiteMeter::without_bands(&W_H, fs, settle)?
     })
 }
 
@@ -491,7 +492,7 @@ pub fn replay(
     }
     let meter_settle_s = opts.settle_s + preroll as f64 / fs;
     let mut consumer = Consumer {
-        bank: MeterBank::new(1 + rows.len(), fs, meter_settle_s, opts.bands)?,
+        bank: MeterBank::new(&W_H, 1 + rows.len(), fs, meter_settle_s, opts.bands)?,
         axis_meters: other_axes
             .iter()
             .map(|_| meter(fs, meter_settle_s, false))
@@ -805,7 +806,7 @@ fn site_row(
 mod tests {
     use super::*;
     use crate::models::load_models;
-    use havsim_iso::{Weighting, analog_magnitude};
+    use havsim_iso::analog_magnitude;
     use havsim_signal::MemorySource;
 
     const FS: f64 = 10_000.0;
@@ -853,7 +854,7 @@ mod tests {
                     .iter()
                     .map(|&(f, a)| {
                         (a * m.transmissibility(site, f).unwrap().norm()
-                            * analog_magnitude(Weighting::Wh, f))
+                            * analog_magnitude(&W_H, f))
                         .powi(2)
                     })
                     .sum::<f64>()
@@ -879,7 +880,7 @@ mod tests {
         }
         let handle_want = (TONES
             .iter()
-            .map(|&(f, a)| (a * analog_magnitude(Weighting::Wh, f)).powi(2))
+            .map(|&(f, a)| (a * analog_magnitude(&W_H, f)).powi(2))
             .sum::<f64>()
             / 2.0)
             .sqrt();
@@ -979,7 +980,7 @@ mod tests {
             },
         )
         .unwrap();
-        let w = |f: f64, a: f64| a * analog_magnitude(Weighting::Wh, f) / 2f64.sqrt();
+        let w = |f: f64, a: f64| a * analog_magnitude(&W_H, f) / 2f64.sqrt();
         let want = (w(80.0, 2.0).powi(2) + w(125.0, 4.0).powi(2) + w(160.0, 8.0).powi(2)).sqrt();
         assert!(
             (r.signal.a_hv / want - 1.0).abs() < 0.002,
@@ -1204,7 +1205,7 @@ mod tests {
             r.signal.warnings
         );
         let fingers = r.results.iter().find(|x| x.site == "fingers").unwrap();
-        let want = 4.0 * analog_magnitude(Weighting::Wh, 125.0) / 2f64.sqrt()
+        let want = 4.0 * analog_magnitude(&W_H, 125.0) / 2f64.sqrt()
             * models[0]
                 .transmissibility(Site::Fingers, 125.0)
                 .unwrap()

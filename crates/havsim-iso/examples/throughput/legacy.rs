@@ -6,7 +6,8 @@
 #![allow(dead_code)] // only what the benchmark needs is used
 
 use havsim_iso::metrics::{Band, SiteMetrics, third_octave_bands};
-use havsim_iso::{F1_HZ, Weighting, WeightingFilter, analog_magnitude};
+use havsim_iso::weightings::{W_H, wh::F1_HZ};
+use havsim_iso::{WeightingFilter, analog_magnitude};
 use realfft::num_complex::Complex;
 use realfft::{RealFftPlanner, RealToComplex};
 use std::sync::Arc;
@@ -183,7 +184,7 @@ impl LegacySiteMeter {
     /// [`SiteMetrics::bands`] will be empty.
     ///
     pub fn without_bands(sample_rate_hz: f64, settle_s: f64) -> Self {
-        let c = WeightingFilter::new(Weighting::Wh, sample_rate_hz)
+        let c = WeightingFilter::new(&W_H, sample_rate_hz)
             .expect("valid rate")
             .coefficients();
         let b = |i: usize| Biquad {
@@ -296,7 +297,7 @@ impl LegacySiteMeter {
                 }
                 let part = pk * (hi - lo) / df;
                 ms += part;
-                wms += part * analog_magnitude(Weighting::Wh, f.max(F1_HZ * 1e-3)).powi(2);
+                wms += part * analog_magnitude(&W_H, f.max(F1_HZ * 1e-3)).powi(2);
             }
             b.rms = ms.sqrt();
             b.weighted_rms = wms.sqrt();

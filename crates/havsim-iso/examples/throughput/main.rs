@@ -13,8 +13,9 @@
 
 mod legacy;
 
+use havsim_iso::WeightingFilter;
 use havsim_iso::metrics::{MeterBank, SiteMeter};
-use havsim_iso::{Weighting, WeightingFilter};
+use havsim_iso::weightings::W_H;
 use legacy::LegacySiteMeter;
 use std::hint::black_box;
 use std::time::Instant;
@@ -54,7 +55,7 @@ fn main() {
     let reps = 5;
     let sigs: Vec<Vec<f64>> = (0..12).map(signal).collect();
     let planar: Vec<&[f64]> = sigs.iter().map(|s| s.as_slice()).collect();
-    let probe = MeterBank::new(4, 20_000.0, 1.0, false).unwrap();
+    let probe = MeterBank::new(&W_H, 4, 20_000.0, 1.0, false).unwrap();
     println!(
         "signal {secs} s per measurement in {reps} interleaved rounds (best kept), bank SIMD: {}\n",
         probe.simd()
@@ -64,7 +65,7 @@ fn main() {
         let n = (blocks * BLOCK) as f64;
         let mut cases: Vec<Case> = Vec::new();
 
-        let mut f = WeightingFilter::new(Weighting::Wh, fs).unwrap();
+        let mut f = WeightingFilter::new(&W_H, fs).unwrap();
         let mut buf = sigs[0].clone();
         let s0 = &sigs[0];
         cases.push(Case {
@@ -103,9 +104,9 @@ fn main() {
         }
         for bands in [false, true] {
             let mut m = if bands {
-                SiteMeter::new(fs, 1.0).unwrap()
+                SiteMeter::new(&W_H, fs, 1.0).unwrap()
             } else {
-                SiteMeter::without_bands(fs, 1.0).unwrap()
+                SiteMeter::without_bands(&W_H, fs, 1.0).unwrap()
             };
             cases.push(Case {
                 name: format!("SiteMeter, {}", label(bands)),
@@ -123,7 +124,7 @@ fn main() {
         }
         for k in [4usize, 12] {
             for bands in [false, true] {
-                let mut bank = MeterBank::new(k, fs, 1.0, bands).unwrap();
+                let mut bank = MeterBank::new(&W_H, k, fs, 1.0, bands).unwrap();
                 let input = &planar[..k];
                 cases.push(Case {
                     name: format!("MeterBank K = {k}, {}", label(bands)),
