@@ -31,6 +31,13 @@ pub fn partial_exposure(a_hv: f64, duration_h: f64) -> f64 {
 ///
 /// `tools` holds (a_hv in m/s², duration in hours) per tool or operation. Unchecked: see
 /// [`DailyExposure`] for a validated version.
+///
+/// ```
+/// use havsim_iso::exposure::daily_exposure;
+/// // 7.4 m/s² for 2.5 h and 3.2 m/s² for 4 h: √((7.4²·2.5 + 3.2²·4)/8) m/s².
+/// let a8 = daily_exposure(&[(7.4, 2.5), (3.2, 4.0)]);
+/// assert!((a8 - 4.715).abs() < 0.001);
+/// ```
 pub fn daily_exposure(tools: &[(f64, f64)]) -> f64 {
     (tools.iter().map(|&(a, t)| a * a * t).sum::<f64>() / T0_H).sqrt()
 }
@@ -285,6 +292,19 @@ impl ExposureBand {
 }
 
 /// A validated working day of tool exposures, and its daily exposure report.
+///
+/// ```
+/// use havsim_iso::exposure::{DailyExposure, ExposureBand, ToolExposure};
+/// let mut day = DailyExposure::default();
+/// day.push(ToolExposure::new("grinder", 7.4, 2.5)?)?;
+/// day.push(ToolExposure::parse("drill", 3.2, "4h")?)?;
+/// assert!((day.a8() - 4.715).abs() < 0.001);
+/// assert_eq!(day.band(), ExposureBand::EavReached);
+/// assert!((day.points() - 355.7).abs() < 0.1);
+/// // More than 24 h in one day is refused.
+/// assert!(day.push(ToolExposure::new("saw", 2.0, 20.0)?).is_err());
+/// # Ok::<(), havsim_iso::IsoError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct DailyExposure {
     tools: Vec<ToolExposure>,
