@@ -23,7 +23,7 @@
 use crate::antialias::Decimation;
 use crate::kernel::{AntiAlias, BAND_LIMITING, Coefs, Core, Decimating, Isa, Sections};
 use crate::welch::{WelchChannel, WelchPlan, WelchWork};
-use crate::{IsoError, WeightingFilter, WeightingSpec};
+use crate::{IsoError, MAX_SECTIONS, WeightingFilter, WeightingSpec};
 use std::sync::Arc;
 
 pub use crate::kernel::Simd;
@@ -131,8 +131,9 @@ fn coefs(spec: &'static WeightingSpec, fs: f64) -> Result<Coefs, IsoError> {
         .ok_or_else(|| IsoError::WeightingSpec {
             name: spec.name.to_string(),
             reason: format!(
-                "a meter needs exactly the band-limiting high-pass and low-pass first and 2 to \
-                 4 sections in all (it has {n} sections, {} band-limiting)",
+                "a meter needs exactly the band-limiting high-pass and low-pass first and \
+                 {BAND_LIMITING} to {MAX_SECTIONS} sections in all (it has {n} sections, {} \
+                 band-limiting)",
                 spec.band_limiting_sections()
             ),
         })?;
@@ -535,7 +536,7 @@ impl MeterBank {
         settle_s: f64,
         bands: bool,
     ) -> Result<Self, IsoError> {
-        WeightingFilter::new(spec, sample_rate_hz)?;
+        let coefs = coefs(spec, sample_rate_hz)?;
         check_settle(settle_s)?;
         if channels == 0 {
             return Err(IsoError::Invalid(
@@ -547,7 +548,6 @@ impl MeterBank {
             .step_by(LANES)
             .map(|first| Group::new(first, (channels - first).min(LANES), settle, bands))
             .collect();
-        let coefs = coefs(spec, sample_rate_hz)?;
         let bands = bands.then(|| {
             let dec = Decimation::new(sample_rate_hz);
             let plan = WelchPlan::get(WelchPlan::length_for(dec.rate_hz));
