@@ -1,19 +1,24 @@
 //! The hot loops allocate nothing (counted with a global allocator).
 
+use havsim_iso::WeightingFilter;
 use havsim_iso::metrics::{MeterBank, SiteMeter};
-use havsim_iso::{Weighting, WeightingFilter};
+use havsim_iso::weightings::W_H;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 struct Counting;
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
 
+// SAFETY: every call is forwarded unchanged to the system allocator, which upholds the
+// `GlobalAlloc` contract; counting has no effect on the memory handed out.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
         ALLOCS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: the caller's guarantees for `alloc` are passed on as they are.
         unsafe { System.alloc(l) }
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        // SAFETY: `p` came from `System.alloc` with layout `l` (via `alloc` above).
         unsafe { System.dealloc(p, l) }
     }
 }
@@ -28,11 +33,11 @@ fn process_does_not_allocate() {
         .map(|i| ((i % 97) as f64 - 48.0) / 10.0)
         .collect();
     let mut y = x.clone();
-    let mut filt = WeightingFilter::new(Weighting::Wh, fs).unwrap();
-    let mut with_bands = SiteMeter::new(fs, 1.0).unwrap();
-    let mut plain = SiteMeter::without_bands(fs, 1.0).unwrap();
-    let mut bank = MeterBank::new(5, fs, 1.0, true).unwrap();
-    let mut plain_bank = MeterBank::new(12, fs, 1.0, false).unwrap();
+    let mut filt = WeightingFilter::new(&W_H, fs).unwrap();
+    let mut with_bands = SiteMeter::new(&W_H, fs, 1.0).unwrap();
+    let mut plain = SiteMeter::without_bands(&W_H, fs, 1.0).unwrap();
+    let mut bank = MeterBank::new(&W_H, 5, fs, 1.0, true).unwrap();
+    let mut plain_bank = MeterBank::new(&W_H, 12, fs, 1.0, false).unwrap();
     let planar5: Vec<&[f64]> = vec![&x; 5];
     let planar12: Vec<&[f64]> = vec![&x; 12];
     let frames: Vec<f64> = x.iter().flat_map(|&v| [v; 5]).collect();

@@ -36,7 +36,8 @@ mod dsp;
 use std::fmt;
 use std::str::FromStr;
 
-use havsim_iso::{Weighting, WeightingFilter};
+use havsim_iso::WeightingFilter;
+use havsim_iso::weightings::W_H;
 use havsim_signal::{
     Checked, Decoder, Limits, RateAdvice, SignalError, SignalInfo, SignalReport, SignalSource,
     check_sample_rate,
@@ -801,7 +802,7 @@ impl Synth {
         let settle = ((params.settle_s * fs).round() as u64).min(frames.saturating_sub(1));
         let mut filter = match level {
             Level::Weighted(_) => Some(
-                WeightingFilter::new(Weighting::Wh, fs)
+                WeightingFilter::new(&W_H, fs)
                     .map_err(|e| SignalError::Weighting(e.to_string()))?,
             ),
             Level::Unweighted(_) => None,
@@ -938,9 +939,7 @@ mod tests {
 
     fn weighted_rms(x: &[f64], fs: f64) -> f64 {
         let mut y = x.to_vec();
-        WeightingFilter::new(Weighting::Wh, fs)
-            .unwrap()
-            .process(&mut y);
+        WeightingFilter::new(&W_H, fs).unwrap().process(&mut y);
         (y.iter().map(|v| v * v).sum::<f64>() / y.len() as f64).sqrt()
     }
 
@@ -988,7 +987,7 @@ mod tests {
             .iter()
             .enumerate()
             .map(|(k, c)| {
-                let w = havsim_iso::analog_magnitude(Weighting::Wh, k as f64 * fs / n as f64);
+                let w = havsim_iso::analog_magnitude(&W_H, k as f64 * fs / n as f64);
                 // The DC and Nyquist bins stand alone; the others stand for two.
                 let both = if k == 0 || k == n / 2 { 1.0 } else { 2.0 };
                 both * c.norm_sqr() * w * w
@@ -1030,7 +1029,7 @@ mod tests {
         let mut s = Synth::new(Profile::Drill, params).unwrap();
         let sig = read_all(&mut s).unwrap();
         let mut y = sig.data.clone();
-        WeightingFilter::new(Weighting::Wh, 20_000.0)
+        WeightingFilter::new(&W_H, 20_000.0)
             .unwrap()
             .process(&mut y);
         let aw = rms(&y[10_000..]);

@@ -8,6 +8,7 @@
 //! block runs on another.
 
 use havsim_iso::metrics::{MeterBank, SiteMeter, SiteMetrics};
+use havsim_iso::weightings::W_H;
 use havsim_model::{Model, Site};
 use havsim_signal::{SignalInfo, SignalReport, SignalSource};
 use havsim_sim::Integrator;
@@ -178,9 +179,9 @@ impl Meters {
         bands: bool,
     ) -> Result<Meters, JobError> {
         Ok(Meters {
-            bank: MeterBank::new(1 + rows, fs, settle_s, bands)?,
+            bank: MeterBank::new(&W_H, 1 + rows, fs, settle_s, bands)?,
             axis_meters: (0..other_axes)
-                .map(|_| SiteMeter::without_bands(fs, settle_s))
+                .map(|_| SiteMeter::without_bands(&W_H, fs, settle_s))
                 .collect::<Result<Vec<_>, _>>()?,
         })
     }
@@ -574,7 +575,7 @@ fn site_row(
 mod tests {
     use super::*;
     use crate::models::load_models;
-    use havsim_iso::{Weighting, analog_magnitude};
+    use havsim_iso::analog_magnitude;
     use havsim_signal::MemorySource;
 
     const FS: f64 = 10_000.0;
@@ -622,7 +623,7 @@ mod tests {
                     .iter()
                     .map(|&(f, a)| {
                         (a * m.transmissibility(site, f).unwrap().norm()
-                            * analog_magnitude(Weighting::Wh, f))
+                            * analog_magnitude(&W_H, f))
                         .powi(2)
                     })
                     .sum::<f64>()
@@ -648,7 +649,7 @@ mod tests {
         }
         let handle_want = (TONES
             .iter()
-            .map(|&(f, a)| (a * analog_magnitude(Weighting::Wh, f)).powi(2))
+            .map(|&(f, a)| (a * analog_magnitude(&W_H, f)).powi(2))
             .sum::<f64>()
             / 2.0)
             .sqrt();
@@ -751,7 +752,7 @@ mod tests {
             },
         )
         .unwrap();
-        let w = |f: f64, a: f64| a * analog_magnitude(Weighting::Wh, f) / 2f64.sqrt();
+        let w = |f: f64, a: f64| a * analog_magnitude(&W_H, f) / 2f64.sqrt();
         let want = (w(80.0, 2.0).powi(2) + w(125.0, 4.0).powi(2) + w(160.0, 8.0).powi(2)).sqrt();
         assert!(
             (r.signal.a_hv / want - 1.0).abs() < 0.002,
@@ -980,7 +981,7 @@ mod tests {
             .iter()
             .find(|x| x.site == Place::Site(Site::FINGERS))
             .unwrap();
-        let want = 4.0 * analog_magnitude(Weighting::Wh, 125.0) / 2f64.sqrt()
+        let want = 4.0 * analog_magnitude(&W_H, 125.0) / 2f64.sqrt()
             * models[0]
                 .transmissibility(Site::FINGERS, 125.0)
                 .unwrap()
