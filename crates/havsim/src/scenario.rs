@@ -179,60 +179,27 @@ impl Scenario {
 
     /// Parses scenario text; `path` names it in errors and anchors its relative paths.
     pub fn parse(text: &str, path: &Path) -> Result<Scenario, JobError> {
-        let file = path.display().to_string();
-        let err = |line: Option<usize>, message: String| JobError::Scenario {
-            file: file.clone(),
-            line,
-            message,
+        let cx = Cx {
+            text,
+            file: path.display().to_string(),
+            base: path.parent().unwrap_or(Path::new("")).to_path_buf(),
         };
         let raw: RawScenario = toml::from_str(text).map_err(|e| {
-            err(
+            cx.err(
                 e.span().map(|s| line_of(text, s.start)),
                 havsim_model::file::plain_toml_message(e.message().trim()),
             )
         })?;
-        let base = path.parent().unwrap_or(Path::new("")).to_path_buf();
-        let resolve = |p: &str| -> PathBuf {
-            let p = Path::new(p);
-            if p.is_absolute() {
-                p.to_path_buf()
-            } else {
-                normalize(&base.join(p))
-            }
-        };
-
-        let gloves = match raw.scenario.gloves {
-            None => havsim_model::default_gloves()
-                .into_iter()
-                .map(String::from)
-                .collect(),
-            Some(g) => {
-                let line = line_of(text, g.span().start);
-                let g = g.into_inner();
-                if g.is_empty() {
-                    return Err(err(Some(line), "key 'gloves': the list is empty; name at least one glove (\"bare\" for none)".into()));
-                }
-                g.into_iter()
-                    .map(|s| {
-                        if s == havsim_model::BARE || havsim_model::builtin_glove(&s).is_some() {
-                            s
-                        } else {
-                            resolve(&s).display().to_string()
-                        }
-                    })
-                    .collect()
-            }
-        };
-
+        let gloves = cx.gloves(raw.scenario.gloves)?;
         let sites = match raw.options.sites {
             None => crate::identity::default_sites(None),
             Some(s) => {
-                let line = line_of(text, s.span().start);
+                let line = cx.line(s.span());
                 s.into_inner()
                     .iter()
                     .map(|x| {
                         x.parse::<Site>()
-                            .map_err(|e| err(Some(line), format!("key 'options.sites': {e}")))
+                            .map_err(|e| cx.err(Some(line), format!("key 'options.sites': {e}")))
                     })
                     .collect::<Result<Vec<_>, _>>()?
             }
@@ -240,10 +207,10 @@ impl Scenario {
         let settle_s = match raw.options.settle_s {
             None => 0.0,
             Some(s) => {
-                let line = line_of(text, s.span().start);
+                let line = cx.line(s.span());
                 let v = s.into_inner();
                 if !(v.is_finite() && v >= 0.0) {
-                    return Err(err(
+                    return Err(cx.err(
                         Some(line),
                         format!("key 'options.settle_s': {v} s; give a time >= 0"),
                     ));
@@ -254,157 +221,26 @@ impl Scenario {
         let integrator = match raw.options.integrator {
             None => Integrator::Exact,
             Some(s) => {
-                let line = line_of(text, s.span().start);
+                let line = cx.line(s.span());
                 s.into_inner()
                     .parse::<Integrator>()
-                    .map_err(|e| err(Some(line), format!("key 'options.integrator': {e}")))?
+                    .map_err(|e| cx.err(Some(line), format!("key 'options.integrator': {e}")))?
             }
         };
-
         if raw.tools.is_empty() {
-            return Err(err(
+            return Err(cx.err(
                 None,
                 "no [[tools]]: a scenario needs at least one tool".into(),
             ));
         }
-        let mut tools = Vec::with_capacity(raw.tools.len());
+        let mut tools: Vec<Tool> = Vec::with_capacity(raw.tools.len());
         for t in raw.tools {
-            let line = line_of(text, t.span().start);
-            let t = t.into_inner();
-            let tool_err = |key: &str, why: String| {
-                err(Some(line), format!("tool '{}', key '{key}': {why}", t.name))
-            };
-            if tools.iter().any(|o: &Tool| o.name == t.name) {
-                return Err(tool_err(
-                    "name",
-                    "two tools have this name; name each tool once".into(),
-                ));
-            }
-            let dline = line_of(text, t.duration.span().start);
-            let duration_h = parse_duration_h(t.duration.get_ref()).map_err(|e| {
-                err(
-                    Some(dline),
-                    format!("tool '{}', key 'duration': {e}", t.name),
-                )
-            })?;
-            if duration_h > 24.0 {
-                return Err(err(
-                    Some(dline),
-                    format!(
-                        "tool '{}', key 'duration': {} is longer than a day",
-                        t.name,
-                        havsim_iso::exposure::hours_text(duration_h)
-                    ),
-                ));
-            }
-            let source = match (&t.signal, &t.synth) {
-                (Some(_), Some(_)) => {
-                    return Err(tool_err(
-                        "synth",
-                        "give either 'signal' or 'synth', not both".into(),
-                    ));
-                }
-                (None, None) => {
-                    return Err(tool_err(
-                        "signal",
-                        "missing: give 'signal = \"FILE\"' or 'synth = \"PROFILE\"'".into(),
-                    ));
-                }
-                (Some(p), None) => {
-                    if !t.params.is_empty() {
-                        return Err(tool_err(
-                            "params",
-                            "only a 'synth' tool takes params".into(),
-                        ));
-                    }
-                    let units = match &t.units {
-                        None => None,
-                        Some(u) => Some(u.get_ref().parse::<Units>().map_err(|e| {
-                            err(
-                                Some(line_of(text, u.span().start)),
-                                format!("tool '{}', key 'units': {e}", t.name),
-                            )
-                        })?),
-                    };
-                    let read = ReadOptions {
-                        channel: t.channel.clone(),
-                        units,
-                        scale: t.scale,
-                        sample_rate_hz: t.sample_rate_hz,
-                        axis_factor: t.axis_factor.unwrap_or(1.0),
-                        limits: crate::signal_limits(),
-                        ..ReadOptions::default()
-                    };
-                    read.validate()
-                        .map_err(|e| tool_err("signal options", e.to_string()))?;
-                    ToolSource::File {
-                        path: resolve(p),
-                        read,
-                    }
-                }
-                (None, Some(name)) => {
-                    let sline = line_of(text, name.span().start);
-                    let profile: Profile = name.get_ref().parse().map_err(|e| {
-                        err(Some(sline), format!("tool '{}', key 'synth': {e}", t.name))
-                    })?;
-                    for (key, present) in [
-                        ("channel", t.channel.is_some()),
-                        ("units", t.units.is_some()),
-                        ("scale", t.scale.is_some()),
-                    ] {
-                        if present {
-                            return Err(err(
-                                Some(sline),
-                                format!(
-                                    "tool '{}': '{key}' applies to signal files, not to a synth profile",
-                                    t.name
-                                ),
-                            ));
-                        }
-                    }
-                    let mut params = ProfileParams::new(profile);
-                    if let Some(fs) = t.sample_rate_hz {
-                        params.sample_rate_hz = fs;
-                    }
-                    for (k, v) in &t.params {
-                        let value = match v {
-                            toml::Value::String(s) => s.clone(),
-                            toml::Value::Integer(i) => i.to_string(),
-                            toml::Value::Float(f) => f.to_string(),
-                            other => {
-                                return Err(tool_err(
-                                    &format!("params.{k}"),
-                                    format!("{other} is not a number"),
-                                ));
-                            }
-                        };
-                        params
-                            .set(k, &value)
-                            .map_err(|e| tool_err(&format!("params.{k}"), e.to_string()))?;
-                    }
-                    let axis_factor = t.axis_factor.unwrap_or(1.0);
-                    if !havsim_iso::AXIS_FACTOR_RANGE.contains(&axis_factor) {
-                        return Err(tool_err(
-                            "axis_factor",
-                            format!("{axis_factor} is outside 1.0..=1.7 (ISO 5349-2)"),
-                        ));
-                    }
-                    ToolSource::Synth {
-                        profile,
-                        params,
-                        axis_factor,
-                    }
-                }
-            };
-            tools.push(Tool {
-                name: t.name,
-                duration_h,
-                source,
-            });
+            let tool = cx.tool(t, &tools)?;
+            tools.push(tool);
         }
         let total_h: f64 = tools.iter().map(|t| t.duration_h).sum();
         if total_h > 24.0 {
-            return Err(err(
+            return Err(cx.err(
                 None,
                 format!(
                     "the tools add up to {total_h:.2} h, more than a day (24 h): check the durations"
@@ -420,8 +256,225 @@ impl Scenario {
             sites,
             settle_s,
             integrator,
-            out: raw.options.out.as_deref().map(resolve),
-            model: raw.scenario.model.as_deref().map(resolve),
+            out: raw.options.out.as_deref().map(|p| cx.resolve(p)),
+            model: raw.scenario.model.as_deref().map(|p| cx.resolve(p)),
+        })
+    }
+}
+
+/// What parsing one scenario file needs: its text (for line numbers), its name (for messages)
+/// and its folder (relative paths are relative to the scenario).
+struct Cx<'a> {
+    text: &'a str,
+    file: String,
+    base: PathBuf,
+}
+
+impl Cx<'_> {
+    fn err(&self, line: Option<usize>, message: String) -> JobError {
+        JobError::Scenario {
+            file: self.file.clone(),
+            line,
+            message,
+        }
+    }
+
+    fn line(&self, span: std::ops::Range<usize>) -> usize {
+        line_of(self.text, span.start)
+    }
+
+    fn resolve(&self, p: &str) -> PathBuf {
+        let p = Path::new(p);
+        if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            normalize(&self.base.join(p))
+        }
+    }
+
+    /// `gloves`: built-in names as they are, files relative to the scenario.
+    fn gloves(&self, gloves: Option<Spanned<Vec<String>>>) -> Result<Vec<String>, JobError> {
+        let Some(g) = gloves else {
+            return Ok(havsim_model::default_gloves()
+                .into_iter()
+                .map(String::from)
+                .collect());
+        };
+        let line = self.line(g.span());
+        let g = g.into_inner();
+        if g.is_empty() {
+            return Err(self.err(
+                Some(line),
+                "key 'gloves': the list is empty; name at least one glove (\"bare\" for none)"
+                    .into(),
+            ));
+        }
+        Ok(g.into_iter()
+            .map(|s| {
+                if s == havsim_model::BARE || havsim_model::builtin_glove(&s).is_some() {
+                    s
+                } else {
+                    self.resolve(&s).display().to_string()
+                }
+            })
+            .collect())
+    }
+
+    /// One `[[tools]]` table; `earlier` are the tools before it (names are unique).
+    fn tool(&self, t: Spanned<RawTool>, earlier: &[Tool]) -> Result<Tool, JobError> {
+        let line = self.line(t.span());
+        let t = t.into_inner();
+        let tool_err = |key: &str, why: String| {
+            self.err(Some(line), format!("tool '{}', key '{key}': {why}", t.name))
+        };
+        if earlier.iter().any(|o| o.name == t.name) {
+            return Err(tool_err(
+                "name",
+                "two tools have this name; name each tool once".into(),
+            ));
+        }
+        let dline = self.line(t.duration.span());
+        let duration_h = parse_duration_h(t.duration.get_ref()).map_err(|e| {
+            self.err(
+                Some(dline),
+                format!("tool '{}', key 'duration': {e}", t.name),
+            )
+        })?;
+        if duration_h > 24.0 {
+            return Err(self.err(
+                Some(dline),
+                format!(
+                    "tool '{}', key 'duration': {} is longer than a day",
+                    t.name,
+                    havsim_iso::exposure::hours_text(duration_h)
+                ),
+            ));
+        }
+        let source = match (&t.signal, &t.synth) {
+            (Some(_), Some(_)) => {
+                return Err(tool_err(
+                    "synth",
+                    "give either 'signal' or 'synth', not both".into(),
+                ));
+            }
+            (None, None) => {
+                return Err(tool_err(
+                    "signal",
+                    "missing: give 'signal = \"FILE\"' or 'synth = \"PROFILE\"'".into(),
+                ));
+            }
+            (Some(p), None) => self.file_source(&t, p, &tool_err)?,
+            (None, Some(name)) => self.synth_source(&t, name, &tool_err)?,
+        };
+        Ok(Tool {
+            name: t.name,
+            duration_h,
+            source,
+        })
+    }
+
+    /// A tool's recording and how to read it.
+    fn file_source(
+        &self,
+        t: &RawTool,
+        path: &str,
+        tool_err: &dyn Fn(&str, String) -> JobError,
+    ) -> Result<ToolSource, JobError> {
+        if !t.params.is_empty() {
+            return Err(tool_err(
+                "params",
+                "only a 'synth' tool takes params".into(),
+            ));
+        }
+        let units = match &t.units {
+            None => None,
+            Some(u) => Some(u.get_ref().parse::<Units>().map_err(|e| {
+                self.err(
+                    Some(self.line(u.span())),
+                    format!("tool '{}', key 'units': {e}", t.name),
+                )
+            })?),
+        };
+        let read = ReadOptions {
+            channel: t.channel.clone(),
+            units,
+            scale: t.scale,
+            sample_rate_hz: t.sample_rate_hz,
+            axis_factor: t.axis_factor.unwrap_or(1.0),
+            limits: crate::signal_limits(),
+            ..ReadOptions::default()
+        };
+        read.validate()
+            .map_err(|e| tool_err("signal options", e.to_string()))?;
+        Ok(ToolSource::File {
+            path: self.resolve(path),
+            read,
+        })
+    }
+
+    /// A tool's synthetic profile and its parameters.
+    fn synth_source(
+        &self,
+        t: &RawTool,
+        name: &Spanned<String>,
+        tool_err: &dyn Fn(&str, String) -> JobError,
+    ) -> Result<ToolSource, JobError> {
+        let sline = self.line(name.span());
+        let profile: Profile = name
+            .get_ref()
+            .parse()
+            .map_err(|e| self.err(Some(sline), format!("tool '{}', key 'synth': {e}", t.name)))?;
+        for (key, present) in [
+            ("channel", t.channel.is_some()),
+            ("units", t.units.is_some()),
+            ("scale", t.scale.is_some()),
+        ] {
+            if present {
+                return Err(self.err(
+                    Some(sline),
+                    format!(
+                        "tool '{}': '{key}' applies to signal files, not to a synth profile",
+                        t.name
+                    ),
+                ));
+            }
+        }
+        let mut params = ProfileParams::new(profile);
+        if let Some(fs) = t.sample_rate_hz {
+            params.sample_rate_hz = fs;
+        }
+        for (k, v) in &t.params {
+            let value = match v {
+                toml::Value::String(s) => s.clone(),
+                toml::Value::Integer(i) => i.to_string(),
+                toml::Value::Float(f) => f.to_string(),
+                other => {
+                    return Err(tool_err(
+                        &format!("params.{k}"),
+                        format!("{other} is not a number"),
+                    ));
+                }
+            };
+            params
+                .set(k, &value)
+                .map_err(|e| tool_err(&format!("params.{k}"), e.to_string()))?;
+        }
+        let axis_factor = t.axis_factor.unwrap_or(1.0);
+        let range = havsim_iso::AXIS_FACTOR_RANGE;
+        if !range.contains(&axis_factor) {
+            return Err(tool_err(
+                "axis_factor",
+                format!(
+                    "{axis_factor} is outside {:.1}..={:.1} (ISO 5349-2)",
+                    range.start(),
+                    range.end()
+                ),
+            ));
+        }
+        Ok(ToolSource::Synth {
+            profile,
+            params,
+            axis_factor,
         })
     }
 }

@@ -12,26 +12,7 @@ pub fn render(m: &Model, format: Format) -> Result<String, ReportError> {
     let modes = m.modes();
     let estimates = resonance_estimates(m);
     if format == Format::Json {
-        let coords: Vec<_> = m.coordinates.iter().map(|c| serde_json::json!({
-            "name": c.name, "kind": match c.kind { CoordinateKind::Translation => "translation", CoordinateKind::Rotation => "rotation" },
-            "inertia": c.inertia, "inertia_unit": match c.kind { CoordinateKind::Translation => "kg", CoordinateKind::Rotation => "kg m^2" },
-            "inertia_terms": c.inertia_terms, "site": c.site.map(|s| s.to_string()),
-        })).collect();
-        let params: Vec<_> = m.parameters.iter().map(|(n, p)| serde_json::json!({"name": n, "value": p.value, "unit": p.unit.symbol(), "source": p.source, "file": p.file})).collect();
-        let undamped: Vec<_> = modes
-            .undamped
-            .iter()
-            .map(|u| serde_json::json!({"freq_hz": u.freq_hz, "dominant": u.dominant}))
-            .collect();
-        let damped: Vec<_> = modes.damped.iter().map(|d| serde_json::json!({"natural_freq_hz": d.natural_freq_hz, "damped_freq_hz": d.damped_freq_hz, "damping_ratio": d.damping_ratio, "dominant": d.dominant})).collect();
-        let est: Vec<_> = estimates.iter().map(|e| serde_json::json!({"label": e.label, "formula": e.formula, "freq_hz": e.freq_hz})).collect();
-        return json(&serde_json::json!({
-            "model": m.model_name, "glove": m.name, "dof": m.dof(),
-            "coordinates": coords, "parameters": params,
-            "undamped_modes": undamped, "damped_modes": damped,
-            "overdamped_time_constants_s": modes.overdamped_time_constants_s,
-            "paper_estimates": est,
-        }));
+        return render_json(m, &modes, &estimates);
     }
     let f = format;
     let mut out = String::new();
@@ -149,4 +130,35 @@ pub fn render(m: &Model, format: Format) -> Result<String, ReportError> {
         &mut out,
     );
     Ok(out)
+}
+
+/// The model as one JSON document.
+fn render_json(
+    m: &Model,
+    modes: &havsim_model::Modes,
+    estimates: &[havsim_model::paper::Estimate],
+) -> Result<String, ReportError> {
+    let coords: Vec<_> = m.coordinates.iter().map(|c| serde_json::json!({
+        "name": c.name, "kind": match c.kind { CoordinateKind::Translation => "translation", CoordinateKind::Rotation => "rotation" },
+        "inertia": c.inertia, "inertia_unit": match c.kind { CoordinateKind::Translation => "kg", CoordinateKind::Rotation => "kg m^2" },
+        "inertia_terms": c.inertia_terms, "site": c.site.map(|s| s.to_string()),
+    })).collect();
+    let params: Vec<_> = m.parameters.iter().map(|(n, p)| serde_json::json!({"name": n, "value": p.value, "unit": p.unit.symbol(), "source": p.source, "file": p.file})).collect();
+    let undamped: Vec<_> = modes
+        .undamped
+        .iter()
+        .map(|u| serde_json::json!({"freq_hz": u.freq_hz, "dominant": u.dominant}))
+        .collect();
+    let damped: Vec<_> = modes.damped.iter().map(|d| serde_json::json!({"natural_freq_hz": d.natural_freq_hz, "damped_freq_hz": d.damped_freq_hz, "damping_ratio": d.damping_ratio, "dominant": d.dominant})).collect();
+    let est: Vec<_> = estimates
+        .iter()
+        .map(|e| serde_json::json!({"label": e.label, "formula": e.formula, "freq_hz": e.freq_hz}))
+        .collect();
+    json(&serde_json::json!({
+        "model": m.model_name, "glove": m.name, "dof": m.dof(),
+        "coordinates": coords, "parameters": params,
+        "undamped_modes": undamped, "damped_modes": damped,
+        "overdamped_time_constants_s": modes.overdamped_time_constants_s,
+        "paper_estimates": est,
+    }))
 }
