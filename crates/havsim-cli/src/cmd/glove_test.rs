@@ -17,7 +17,7 @@ use crate::output::{self, Format};
   havsim glove-test --glove my-glove.toml --simulate 30
   havsim glove-test --format json
 
-Without --glove: both built-in gloves (air-bladder, gel-filled). Without --simulate: the exact
+Without --glove: every built-in glove (listed under --glove). Without --simulate: the exact
 integral only. More: havsim docs iso")]
 pub struct Args {
     #[command(flatten)]

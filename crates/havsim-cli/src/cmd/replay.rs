@@ -18,7 +18,7 @@ use crate::output::{self, Format};
   havsim replay logger.csv --units g --glove bare --format csv > grinder.csv
   havsim replay signals/hammer-drill.wav --glove air-bladder --bands --plot spectra.svg
 
-Without --glove: bare and both built-in gloves (air-bladder, gel-filled). Without --daily-hours:
+Without --glove: bare and every built-in glove (listed under --glove). Without --daily-hours:
 no A(8). More: havsim docs signals, havsim docs outputs")]
 pub struct Args {
     /// The signal: a WAV or CSV file of handle acceleration.

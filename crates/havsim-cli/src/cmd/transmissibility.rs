@@ -17,7 +17,7 @@ use crate::output::{self, Format};
   havsim transmissibility --glove bare --glove my-glove.toml --plot fig4.svg
   havsim transmissibility --format csv > t.csv
 
-Without --glove: bare and both built-in gloves (air-bladder, gel-filled). More: havsim docs model")]
+Without --glove: bare and every built-in glove (listed under --glove). More: havsim docs model")]
 pub struct Args {
     #[command(flatten)]
     models: ModelArgs,
