@@ -296,3 +296,31 @@ fn regression_glove_test_simulates_a_meaningless_duration() {
     let e = stderr(&o);
     assert!(e.contains("--fs 2500") && e.contains("sample at"), "{e}");
 }
+
+#[test]
+fn regression_plot_with_another_extension_gets_svg_content() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("x.png");
+    let png_s = png.to_str().unwrap();
+    for args in [
+        vec!["transmissibility", "--freq", "300,400", "--plot", png_s],
+        vec!["replay", "signals/grinder.wav", "--plot", png_s],
+    ] {
+        let o = havsim(&args);
+        assert!(!o.status.success(), "{args:?} accepted a .png plot");
+        let e = stderr(&o);
+        assert!(e.contains(".svg"), "{args:?}: {e}");
+        assert!(!png.exists(), "{args:?} wrote {png_s}");
+    }
+    // .svg (any case) is accepted
+    let svg = dir.path().join("x.SVG");
+    let o = havsim(&[
+        "transmissibility",
+        "--freq",
+        "300,400",
+        "--plot",
+        svg.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(std::fs::read_to_string(&svg).unwrap().starts_with("<svg"));
+}

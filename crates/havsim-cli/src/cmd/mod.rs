@@ -140,3 +140,20 @@ pub fn output_format(path: &std::path::Path) -> anyhow::Result<havsim::signal::w
         ),
     }
 }
+
+/// A `--plot` path must end in `.svg` (havsim writes SVG only); checked before any work, and that
+/// it can be written.
+pub fn check_plot_path(path: &std::path::Path) -> anyhow::Result<()> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    if ext.as_deref() != Some("svg") {
+        anyhow::bail!(
+            "--plot {}: havsim writes plots as SVG only; give a file name ending in .svg (convert it afterwards for another format)",
+            path.display()
+        );
+    }
+    havsim::signal::write::check_writable(path)?;
+    Ok(())
+}

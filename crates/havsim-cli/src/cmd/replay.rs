@@ -58,7 +58,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         anyhow::bail!("--daily-hours must be more than 0 and at most 24 h, not {h}");
     }
     if let Some(p) = &a.plot {
-        havsim::signal::write::check_writable(p)?;
+        super::check_plot_path(p)?;
     }
     let models = a.models.load()?;
     let sites = parse_sites(

@@ -64,7 +64,7 @@ fn parse_freqs(list: &[String]) -> Result<Vec<f64>> {
 
 pub fn run(a: Args) -> Result<ExitCode> {
     if let Some(p) = &a.plot {
-        havsim::signal::write::check_writable(p)?;
+        super::check_plot_path(p)?;
     }
     let models = a.models.load()?;
     let sites = parse_sites(

@@ -7,7 +7,7 @@ use std::collections::HashSet;
 
 use havsim_model::{Model, Site};
 
-use super::plot::{Panel, Series, grouped_bars, log_log_panels};
+use super::plot::{BarSeries, Palette, RefLine, Style, grouped_bars};
 use super::{Format, ReportError, md_text};
 use crate::batch::BatchResult;
 use crate::glove_test::{GLOVE_TEST_NOTE, GloveTestResult, glove_test};
@@ -28,11 +28,12 @@ pub struct BatchReport<'a> {
 }
 
 /// Fixed file names of a batch's output set (per-tool plots come on top, named by tool).
-pub const FIXED_NAMES: [&str; 6] = [
+pub const FIXED_NAMES: [&str; 7] = [
     "results.csv",
     "results.json",
     "day.csv",
     "transmissibility.svg",
+    "exposure.svg",
     "report.md",
     "report.html",
 ];
@@ -130,6 +131,7 @@ pub fn registry() -> Vec<Box<dyn BatchOutput>> {
         Box::new(DayCsv),
         Box::new(TransmissibilityPlot),
         Box::new(ToolPlots),
+        Box::new(ExposurePlot),
         Box::new(MarkdownReport),
     ]
 }
@@ -214,66 +216,137 @@ impl BatchOutput for ToolPlots {
         "per-tool plots"
     }
     fn write(&self, r: &BatchReport, files: &mut OutputFiles) -> Result<(), ReportError> {
+        let palette = Palette::new(&r.result.gloves);
         for (tool, (spectra_name, bars_name)) in r.result.tools.iter().zip(&r.tool_plots) {
-            let site_names = super::distinct(tool.results.iter().map(|row| &row.site));
-            let spectra: Vec<Panel> = site_names
-                .iter()
-                .map(|site| Panel {
-                    title: site.to_string(),
-                    series: tool
-                        .results
-                        .iter()
-                        .filter(|row| &row.site == site)
-                        .map(|row| Series {
-                            name: row.glove.to_string(),
-                            points: row
-                                .detail
-                                .bands
-                                .iter()
-                                .map(|b| (b.nominal_hz, b.rms))
-                                .collect(),
-                        })
-                        .collect(),
-                })
-                .collect();
+            let rows: Vec<&crate::replay::SiteResult> =
+                tool.results.iter().map(|row| &row.detail).collect();
             files.put(
                 spectra_name,
-                log_log_panels(
+                super::replay::spectra_svg(
                     &format!("{}: one-third-octave spectra", tool.tool),
-                    "band (Hz)",
-                    "r.m.s. (m/s^2)",
-                    &spectra,
+                    &rows,
                 )?,
             );
-            let series: Vec<(String, Vec<f64>)> = r
-                .result
-                .gloves
+            files.put(bars_name, tool_bars(tool, &r.result.gloves, &palette)?);
+        }
+        Ok(())
+    }
+}
+
+/// a_w per site and glove; the handle (the input, the same for every glove) as one bar.
+fn tool_bars(
+    tool: &crate::batch::ToolResult,
+    gloves: &[String],
+    palette: &Palette,
+) -> Result<String, ReportError> {
+    let site_names = super::distinct(tool.results.iter().map(|row| &row.site));
+    let value = |g: &str, site: &crate::Place| {
+        tool.results
+            .iter()
+            .find(|x| x.glove.as_str() == g && &x.site == site)
+            .map_or(f64::NAN, |x| x.a_w_rms)
+    };
+    let handle_value = site_names
+        .iter()
+        .map(|site| {
+            if *site == crate::Place::Handle {
+                tool.results
+                    .iter()
+                    .find(|x| &x.site == site)
+                    .map_or(f64::NAN, |x| x.a_w_rms)
+            } else {
+                f64::NAN
+            }
+        })
+        .collect();
+    let mut series = vec![BarSeries {
+        name: super::replay::HANDLE_INPUT.to_string(),
+        values: handle_value,
+        style: Style::input(),
+    }];
+    series.extend(gloves.iter().map(|g| {
+        BarSeries {
+            name: g.clone(),
+            values: site_names
                 .iter()
-                .map(|g| {
-                    let values = site_names
-                        .iter()
-                        .map(|site| {
-                            tool.results
-                                .iter()
-                                .find(|x| x.glove.as_str() == g && &x.site == site)
-                                .map_or(f64::NAN, |x| x.a_w_rms)
-                        })
-                        .collect();
-                    (g.clone(), values)
+                .map(|site| {
+                    if *site == crate::Place::Handle {
+                        f64::NAN
+                    } else {
+                        value(g, site)
+                    }
                 })
-                .collect();
-            files.put(
-                bars_name,
-                grouped_bars(
-                    &format!(
-                        "{}: W_h-weighted r.m.s. per site (model estimate)",
-                        tool.tool
-                    ),
-                    "a_w (m/s^2)",
-                    &site_names.iter().map(|s| s.to_string()).collect::<Vec<_>>(),
-                    &series,
-                )?,
-            );
+                .collect(),
+            style: palette.style(g),
+        }
+    }));
+    grouped_bars(
+        &format!(
+            "{}: W_h-weighted r.m.s. per site (model estimate)",
+            tool.tool
+        ),
+        "W_h-weighted r.m.s. a_w (m/s²)",
+        &site_names.iter().map(|s| s.to_string()).collect::<Vec<_>>(),
+        &series,
+        &[],
+    )
+}
+
+/// The action and limit value lines of an exposure plot (Directive 2002/44/EC).
+pub fn exposure_lines() -> [RefLine; 2] {
+    [
+        RefLine {
+            value: 2.5,
+            label: "EAV 2.5".into(),
+            colour: super::plot::RGBColor(230, 130, 0),
+        },
+        RefLine {
+            value: 5.0,
+            label: "ELV 5".into(),
+            colour: super::plot::RGBColor(200, 0, 0),
+        },
+    ]
+}
+
+/// The day's exposure at the handle as bars: A(8) per tool and for the day, with the action
+/// (2.5 m/s²) and limit (5 m/s²) value lines.
+pub fn exposure_svg(e: &crate::exposure::ExposureReport) -> Result<String, ReportError> {
+    let mut categories: Vec<String> = e.tools.iter().map(|t| t.name.clone()).collect();
+    let mut tools: Vec<f64> = e.tools.iter().map(|t| t.a8).collect();
+    tools.push(f64::NAN);
+    let mut day = vec![f64::NAN; e.tools.len()];
+    day.push(e.a8);
+    categories.push("day".into());
+    grouped_bars(
+        "Daily exposure A(8) at the handle (ISO 5349-1)",
+        "A(8) (m/s²)",
+        &categories,
+        &[
+            BarSeries {
+                name: "tool: partial exposure A_i(8)".into(),
+                values: tools,
+                style: Style::input(),
+            },
+            BarSeries {
+                name: "day: A(8)".into(),
+                values: day,
+                style: Style::bare(),
+            },
+        ],
+        &exposure_lines(),
+    )
+}
+
+/// `exposure.svg`: A(8) per tool and for the day at the handle, with the EAV and ELV lines;
+/// none when the batch has no exposure (no tool ran).
+pub struct ExposurePlot;
+impl BatchOutput for ExposurePlot {
+    fn name(&self) -> &'static str {
+        "exposure.svg"
+    }
+    fn write(&self, r: &BatchReport, files: &mut OutputFiles) -> Result<(), ReportError> {
+        if let Some(e) = &r.result.exposure {
+            files.put("exposure.svg", exposure_svg(e)?);
         }
         Ok(())
     }
@@ -301,6 +374,9 @@ impl BatchOutput for MarkdownReport {
             Err(_) => {}
         }
         md.push_str("\n## Plots\n\n![transmissibility](transmissibility.svg)\n\n");
+        if r.result.exposure.is_some() {
+            md.push_str("![exposure](exposure.svg)\n\n");
+        }
         for (tool, (spectra_name, bars_name)) in r.result.tools.iter().zip(&r.tool_plots) {
             md.push_str(&format!(
                 "### {}\n\n![a_w per site]({bars_name})\n\n![spectra]({spectra_name})\n\n",
@@ -315,6 +391,128 @@ impl BatchOutput for MarkdownReport {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::report::plot::tests::{assert_readable, texts};
+
+    const SCENARIO: &str = r#"
+[scenario]
+name = "t"
+gloves = ["gel-filled", "bare", "MINE"]
+[options]
+settle_s = 0.5
+[[tools]]
+name = "grinder"
+duration = "2h"
+synth = "grinder"
+[tools.params]
+duration_s = 2
+sample_rate_hz = 10000
+ahv = 4
+[[tools]]
+name = "sander"
+duration = "3h"
+synth = "sander"
+[tools.params]
+duration_s = 2
+sample_rate_hz = 10000
+"#;
+
+    /// The batch of [`SCENARIO`] (bare, a built-in glove and a glove file) and its output set.
+    fn outputs() -> Vec<OutputFile> {
+        let dir = std::env::temp_dir().join(format!("havsim-plots-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let glove = dir.join("mine.toml");
+        let builtin = havsim_model::builtin_glove("air-bladder").unwrap();
+        std::fs::write(&glove, builtin.toml.replace("air-bladder", "mine")).unwrap();
+        let text = SCENARIO.replace("MINE", &glove.display().to_string());
+        let s = crate::scenario::Scenario::parse(&text, &dir.join("t.toml")).unwrap();
+        let models = crate::models::load_models(None, &s.gloves).unwrap();
+        let r = crate::batch::run_batch(&s, &models, Some(2), &|_, _| {}).unwrap();
+        let report = BatchReport::new(&r, &models);
+        batch_outputs(&report).unwrap()
+    }
+
+    fn svg<'a>(files: &'a [OutputFile], name: &str) -> &'a str {
+        let f = files.iter().find(|f| f.name == name).unwrap();
+        std::str::from_utf8(&f.bytes).unwrap()
+    }
+
+    /// The colour of the legend sample just before the legend text `name`.
+    fn legend_colour(svg: &str, name: &str) -> String {
+        let at = svg.find(&format!(">\n{name}\n</text>")).unwrap();
+        let before = &svg[..at];
+        let i = before
+            .rfind("stroke=\"#")
+            .or_else(|| before.rfind("fill=\"#"))
+            .unwrap();
+        let j = before[i..].find('#').unwrap() + i;
+        before[j..j + 7].to_string()
+    }
+
+    #[test]
+    fn every_plot_is_readable_and_styles_agree() {
+        let files = outputs();
+        let svgs: Vec<&OutputFile> = files.iter().filter(|f| f.name.ends_with(".svg")).collect();
+        let names: Vec<&str> = svgs.iter().map(|f| f.name.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "transmissibility.svg",
+                "spectra-grinder.svg",
+                "bars-grinder.svg",
+                "spectra-sander.svg",
+                "bars-sander.svg",
+                "exposure.svg"
+            ]
+        );
+        for f in &svgs {
+            assert_readable(std::str::from_utf8(&f.bytes).unwrap());
+        }
+        // a glove's colour is the same in the line plots, whatever its order in the job
+        for g in ["bare", "gel-filled", "mine"] {
+            let t = legend_colour(svg(&files, "transmissibility.svg"), g);
+            let s = legend_colour(svg(&files, "spectra-grinder.svg"), g);
+            assert_eq!(t, s, "{g}");
+        }
+        assert_eq!(
+            legend_colour(svg(&files, "spectra-grinder.svg"), "bare"),
+            "#000000"
+        );
+        let p = Palette::new(&["bare"]);
+        let gel = p.style("gel-filled").colour;
+        assert_eq!(
+            legend_colour(svg(&files, "transmissibility.svg"), "gel-filled"),
+            format!("#{:02X}{:02X}{:02X}", gel.0, gel.1, gel.2)
+        );
+    }
+
+    #[test]
+    fn spectra_have_the_handle_once_and_no_empty_panel() {
+        let files = outputs();
+        let s = svg(&files, "spectra-grinder.svg");
+        let t = texts(s);
+        let count = |x: &str| t.iter().filter(|e| e.text == x).count();
+        assert_eq!(count("handle"), 1);
+        assert_eq!(count(crate::report::replay::HANDLE_INPUT), 1);
+        assert!(t.iter().any(|e| e.text.contains("unweighted")));
+        // every panel caption has lines: one caption per site with data (handle, 3 sites)
+        for site in ["fingers", "palm", "forearm"] {
+            assert_eq!(count(site), 1, "{site}");
+        }
+        // the handle's bars: one bar (the input), the sites one per glove
+        let b = texts(svg(&files, "bars-grinder.svg"));
+        assert_eq!(b.iter().filter(|e| e.text == "handle").count(), 1);
+    }
+
+    #[test]
+    fn exposure_plot_has_the_action_and_limit_lines_and_is_linked() {
+        let files = outputs();
+        let t = texts(svg(&files, "exposure.svg"));
+        for l in ["EAV 2.5", "ELV 5", "grinder", "sander", "day"] {
+            assert!(t.iter().any(|e| e.text == l), "{l}");
+        }
+        let md = svg(&files, "report.md");
+        assert!(md.contains("![exposure](exposure.svg)"));
+    }
 
     #[test]
     fn unique_names_ignore_case_and_number_collisions() {

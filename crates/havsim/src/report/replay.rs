@@ -1,33 +1,60 @@
 //! Replay results: the per-glove, per-site table (text, CSV, Markdown, JSON), the band table,
 //! the spectra plot, and the lines that say where a tool's a_hv came from.
 
-use super::plot::{Panel, Series, log_log_panels};
+use super::plot::{Palette, Panel, Series, Shape, log_log_panels};
 use super::{Format, ReportError, Table, json, sig};
-use crate::replay::{ReplayResult, SignalSummary};
+use crate::replay::{ReplayResult, SignalSummary, SiteResult};
 
-/// The one-third-octave spectra at each site, one line per glove.
+/// The one-third-octave spectra at each site, one step line per glove (see [`spectra_svg`]).
 pub fn spectra_plot(r: &ReplayResult, title: &str) -> Result<String, ReportError> {
-    let sites = super::distinct(r.results.iter().map(|row| &row.site));
+    let rows: Vec<&SiteResult> = r.results.iter().collect();
+    spectra_svg(title, &rows)
+}
+
+/// The legend name of the handle's spectrum: the input, the same for every glove.
+pub const HANDLE_INPUT: &str = "handle input (every glove)";
+
+/// One-third-octave spectra (unweighted band r.m.s.) of `rows` as steps across each band: a
+/// panel per site that has bands, a line per glove in its fixed style; the handle panel has one
+/// line, the input (the same for every glove).
+pub fn spectra_svg(title: &str, rows: &[&SiteResult]) -> Result<String, ReportError> {
+    let gloves = super::distinct(rows.iter().map(|row| &row.glove));
+    let palette = Palette::new(&gloves.iter().map(|g| g.as_str()).collect::<Vec<_>>());
+    let sites = super::distinct(rows.iter().map(|row| &row.site));
     let panels: Vec<Panel> = sites
         .iter()
-        .map(|s| Panel {
-            title: s.to_string(),
-            series: r
-                .results
+        .map(|s| {
+            let here = rows
                 .iter()
-                .filter(|row| &row.site == s && !row.bands.is_empty())
-                .map(|row| Series {
-                    name: row.glove.to_string(),
-                    points: row.bands.iter().map(|b| (b.nominal_hz, b.rms)).collect(),
-                })
-                .collect(),
+                .filter(|row| &row.site == s && !row.bands.is_empty());
+            let handle = *s == crate::Place::Handle;
+            Panel {
+                title: s.to_string(),
+                series: here
+                    .take(if handle { 1 } else { usize::MAX })
+                    .map(|row| Series {
+                        name: if handle {
+                            HANDLE_INPUT.to_string()
+                        } else {
+                            row.glove.to_string()
+                        },
+                        points: row.bands.iter().map(|b| (b.nominal_hz, b.rms)).collect(),
+                        style: if handle {
+                            super::plot::Style::input()
+                        } else {
+                            palette.style(row.glove.as_str())
+                        },
+                    })
+                    .collect(),
+            }
         })
         .collect();
     log_log_panels(
         title,
         "one-third-octave band (Hz)",
-        "r.m.s. (m/s^2)",
+        "unweighted band r.m.s. (m/s²)",
         &panels,
+        Shape::ThirdOctaveSteps,
     )
 }
 

@@ -2,16 +2,19 @@
 
 use havsim_model::{Model, Site};
 
-use super::plot::{Panel, Series, log_log_panels};
+use super::plot::{Palette, Panel, Series, Shape, log_log_panels};
 use super::{Format, ReportError, Table, json, sig};
 use crate::response::TransmissibilityPoint;
 
-/// The seed paper's Fig. 4: one log-log panel per site, one line per glove.
+/// The seed paper's Fig. 4: one log-log panel per site, one line per glove in its fixed
+/// style; sites no model has are left out.
 pub fn fig4_svg(
     models: &[Model],
     sites: &[Site],
     rows: &[TransmissibilityPoint],
 ) -> Result<String, ReportError> {
+    let subjects: Vec<crate::Subject> = models.iter().map(crate::Subject::of).collect();
+    let palette = Palette::new(&subjects.iter().map(|g| g.as_str()).collect::<Vec<_>>());
     let panels: Vec<Panel> = sites
         .iter()
         .map(|s| Panel {
@@ -26,6 +29,7 @@ pub fn fig4_svg(
                         .filter(|r| r.glove == crate::Subject::of(m) && r.site == s.as_str())
                         .map(|r| (r.freq_hz, r.magnitude))
                         .collect(),
+                    style: palette.style(crate::Subject::of(m).as_str()),
                 })
                 .collect(),
         })
@@ -35,6 +39,7 @@ pub fn fig4_svg(
         "frequency (Hz)",
         "transmissibility",
         &panels,
+        Shape::Lines,
     )
 }
 
