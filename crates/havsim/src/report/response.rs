@@ -83,3 +83,29 @@ pub fn render(
         }
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::report::plot::tests::{assert_readable, texts};
+
+    #[test]
+    fn regression_custom_frequency_list_overprints_tick_labels() {
+        let models =
+            crate::models::load_models(None, &["bare".into(), "gel-filled".into()]).unwrap();
+        let sites = models[0].default_sites().to_vec();
+        let rows =
+            crate::response::transmissibility(&models, &sites, &[300.0, 400.0, 500.0, 600.0]);
+        let svg = fig4_svg(&models, &sites, &rows).unwrap();
+        assert_readable(&svg);
+        let t = texts(&svg);
+        for f in ["300", "400", "500", "600"] {
+            assert_eq!(t.iter().filter(|x| x.text == f).count(), sites.len(), "{f}");
+        }
+        // a site no model has (bare only: no glove-palm) gets no panel
+        let palm: Vec<Site> = vec!["glove-palm".parse().unwrap(), sites[0]];
+        let rows = crate::response::transmissibility(&models[..1], &palm, &[10.0, 100.0]);
+        let svg = fig4_svg(&models[..1], &palm, &rows).unwrap();
+        assert!(!texts(&svg).iter().any(|x| x.text == "glove-palm"));
+    }
+}
