@@ -116,6 +116,13 @@ pub struct BatchResult {
     /// The day's exposure at the handle, as `havsim exposure --format json` gives it for the
     /// scenario's tools (`None` when no tool could be evaluated).
     pub exposure: Option<crate::exposure::ExposureReport>,
+    /// The scenario's `[report]` metadata, for the HTML report's header (not in results.json).
+    #[serde(skip)]
+    pub report: crate::scenario::ReportMeta,
+    /// The input files with their SHA-256: the scenario, each tool's signal file, the model
+    /// and glove files (not in results.json).
+    #[serde(skip)]
+    pub inputs: Vec<crate::provenance::InputFile>,
 }
 
 fn open_source(tool: &Tool) -> Result<Box<dyn SignalSource>, JobError> {
@@ -260,7 +267,25 @@ fn run_on_current_pool(
         .collect();
     let mut r = assemble(scenario, models, &tasks, outcomes);
     r.exposure = crate::exposure::batch_exposure(scenario, &r).ok();
+    r.report = scenario.report.clone();
+    r.inputs = input_files(scenario, models);
     r
+}
+
+/// The scenario file, each tool's signal file and the model and glove files, hashed.
+fn input_files(scenario: &Scenario, models: &[Model]) -> Vec<crate::provenance::InputFile> {
+    use crate::provenance::InputFile;
+    let mut v = Vec::new();
+    if scenario.file.is_file() {
+        v.push(InputFile::new("scenario", &scenario.file));
+    }
+    for tool in &scenario.tools {
+        if let ToolSource::File { path, .. } = &tool.source {
+            v.push(InputFile::new(&format!("signal ({})", tool.name), path));
+        }
+    }
+    v.extend(crate::provenance::model_files(models));
+    v
 }
 
 fn assemble(
@@ -319,6 +344,8 @@ fn assemble(
         },
         note: crate::replay::MODEL_ESTIMATE_NOTE.to_string(),
         exposure: None,
+        report: Default::default(),
+        inputs: Vec::new(),
     }
 }
 

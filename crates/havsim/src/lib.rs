@@ -15,6 +15,7 @@
 //! - [`glove_test`]: the virtual ISO 10819-style glove test.
 //! - [`simulate`]: site acceleration time series.
 //! - [`scenario`], [`batch`]: a working day of tools × gloves, in parallel.
+//! - [`provenance`]: input files with their SHA-256 (the `sha2` crate, RustCrypto).
 //! - [`report`]: every result as tables, CSV, JSON, Markdown and SVG plots; the files a batch
 //!   writes.
 //!
@@ -28,6 +29,7 @@ pub mod glove_test;
 pub mod identity;
 pub mod models;
 pub mod pipeline;
+pub mod provenance;
 pub mod replay;
 pub mod report;
 pub mod response;

@@ -12,6 +12,10 @@
 //! integrator = "exact"
 //! out = "results/workshop"                        # relative to this file
 //!
+//! [report]                                       # optional, shown in report.html's header
+//! site = "Unit 4, Riverside Works"
+//! assessor = "A. Hygienist"
+//!
 //! [[tools]]
 //! name = "angle grinder"
 //! duration = "2h"
@@ -65,6 +69,54 @@ pub struct Tool {
     pub source: ToolSource,
 }
 
+/// Who, where and with what an assessment was made: the scenario's optional `[report]` table,
+/// shown in the HTML report's header (a missing field is left out). Free text from the user:
+/// every report escapes it.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReportMeta {
+    /// The site (workplace) assessed.
+    pub site: Option<String>,
+    /// The company.
+    pub company: Option<String>,
+    /// The worker assessed.
+    pub worker: Option<String>,
+    /// The worker's job role (instead of, or as well as, a name).
+    pub job_role: Option<String>,
+    /// Who made the assessment.
+    pub assessor: Option<String>,
+    /// When (free text, e.g. `2026-03-14`).
+    pub date: Option<String>,
+    /// The measuring instrument.
+    pub instrument: Option<String>,
+    /// Its calibration (certificate, date).
+    pub calibration: Option<String>,
+}
+
+impl ReportMeta {
+    /// The fields that are set, as (label, value) pairs in the header's order.
+    pub fn fields(&self) -> Vec<(&'static str, &str)> {
+        [
+            ("Site", &self.site),
+            ("Company", &self.company),
+            ("Worker", &self.worker),
+            ("Job role", &self.job_role),
+            ("Assessor", &self.assessor),
+            ("Date", &self.date),
+            ("Instrument", &self.instrument),
+            ("Calibration", &self.calibration),
+        ]
+        .into_iter()
+        .filter_map(|(k, v)| v.as_deref().map(|v| (k, v)))
+        .collect()
+    }
+
+    /// No field is set.
+    pub fn is_empty(&self) -> bool {
+        self.fields().is_empty()
+    }
+}
+
 /// A parsed, validated scenario.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
@@ -86,6 +138,8 @@ pub struct Scenario {
     pub out: Option<PathBuf>,
     /// A model file instead of the built-in bent-arm model, resolved against the scenario file.
     pub model: Option<PathBuf>,
+    /// The `[report]` metadata (all fields optional).
+    pub report: ReportMeta,
 }
 
 #[derive(Deserialize)]
@@ -94,6 +148,8 @@ struct RawScenario {
     scenario: RawHeader,
     #[serde(default)]
     options: RawOptions,
+    #[serde(default)]
+    report: ReportMeta,
     tools: Vec<Spanned<RawTool>>,
 }
 
@@ -258,6 +314,7 @@ impl Scenario {
             integrator,
             out: raw.options.out.as_deref().map(|p| cx.resolve(p)),
             model: raw.scenario.model.as_deref().map(|p| cx.resolve(p)),
+            report: raw.report,
         })
     }
 }

@@ -9,12 +9,14 @@
 //! - [`plot`]: SVG plots (plotters' SVG backend: no system libraries).
 //! - [`model`], [`replay`], [`exposure`], [`response`], [`glove_test`], [`batch`]: one
 //!   renderer per job.
+//! - [`html`]: the self-contained HTML report (`report.html`, `replay --report`).
 //! - [`outputs`]: the files a batch writes, as a registry of [`outputs::BatchOutput`]s; a new
 //!   batch output is one impl added to [`outputs::registry`].
 
 pub mod batch;
 pub mod exposure;
 pub mod glove_test;
+pub mod html;
 pub mod model;
 pub mod outputs;
 pub mod plot;
@@ -22,7 +24,9 @@ pub mod replay;
 pub mod response;
 pub mod table;
 
-pub use table::{Format, Table, csv_cell, json, md_text, plain_text, report_error, sig};
+pub use table::{
+    Format, Table, csv_cell, html_text, json, md_text, plain_text, report_error, sig,
+};
 
 /// Why a report could not be made.
 #[derive(Debug, thiserror::Error)]

@@ -108,6 +108,19 @@ impl OutputFiles {
         });
     }
 
+    /// The content of the file `name` already in the set (e.g. a plot to embed), if any.
+    pub fn get(&self, name: &str) -> Option<&[u8]> {
+        self.files
+            .iter()
+            .find(|f| f.name == name)
+            .map(|f| f.bytes.as_slice())
+    }
+
+    /// The names of the files in the set, in writing order.
+    pub fn names(&self) -> impl Iterator<Item = &str> {
+        self.files.iter().map(|f| f.name.as_str())
+    }
+
     /// The files, in writing order.
     pub fn into_files(self) -> Vec<OutputFile> {
         self.files
@@ -131,6 +144,7 @@ pub fn registry() -> Vec<Box<dyn BatchOutput>> {
         Box::new(TransmissibilityPlot),
         Box::new(ToolPlots),
         Box::new(MarkdownReport),
+        Box::new(HtmlReport),
     ]
 }
 
@@ -308,6 +322,21 @@ impl BatchOutput for MarkdownReport {
             ));
         }
         files.put("report.md", md);
+        Ok(())
+    }
+}
+
+/// `report.html`: one self-contained, printable file for the people who file the assessment
+/// (verdict first, then per tool, the glove test, method and provenance), the plots already in
+/// the set embedded inline.
+pub struct HtmlReport;
+impl BatchOutput for HtmlReport {
+    fn name(&self) -> &'static str {
+        "report.html"
+    }
+    fn write(&self, r: &BatchReport, files: &mut OutputFiles) -> Result<(), ReportError> {
+        let html = super::html::batch_html(r, files);
+        files.put("report.html", html);
         Ok(())
     }
 }

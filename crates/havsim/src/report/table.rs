@@ -214,6 +214,25 @@ pub fn md_text(s: &str) -> String {
     out
 }
 
+/// Text for an HTML (or XHTML, or SVG) document, in an element or a quoted attribute: `&`, `<`,
+/// `>`, `"` and `'` as entities, control characters (line breaks included) as spaces, so a name
+/// can neither inject markup nor leave an attribute.
+pub fn html_text(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for ch in s.chars() {
+        match ch {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&#39;"),
+            c if c.is_control() => out.push(' '),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
 /// Text for a terminal: control characters (line breaks, escape sequences) shown as `\u{..}`
 /// escapes, so a name cannot break a table's lines or drive the terminal.
 pub fn plain_text(s: &str) -> String {
@@ -327,6 +346,10 @@ mod tests {
             "{md}"
         );
         assert!(!md.contains("<script>"));
+        assert_eq!(
+            html_text("a<script>\"x\"&'y'</script>\n"),
+            "a&lt;script&gt;&quot;x&quot;&amp;&#39;y&#39;&lt;/script&gt; "
+        );
         let text = t.render_text();
         assert_eq!(text.lines().count(), 3, "{text}");
         assert!(text.contains("\\u{a}"), "{text}");
