@@ -595,6 +595,24 @@ mod tests {
     }
 
     #[test]
+    fn report_metadata_is_optional_and_checked() {
+        let s = parse(WORKSHOP).unwrap();
+        assert_eq!(s.report.site.as_deref(), Some("Riverside fabrication shop"));
+        assert!(s.report.company.is_none());
+        assert_eq!(s.report.fields()[0], ("Site", "Riverside fabrication shop"));
+        let start = WORKSHOP.find("[report]").unwrap();
+        let end = WORKSHOP.find("[options]").unwrap();
+        let without = format!("{}{}", &WORKSHOP[..start], &WORKSHOP[end..]);
+        assert!(parse(&without).unwrap().report.is_empty());
+        let text = WORKSHOP.replace("assessor = ", "assesor = ");
+        let (line, msg) = err_at(&text);
+        assert_eq!(line, Some(line_of_text(&text, "assesor")));
+        assert!(msg.contains("assesor"), "{msg}");
+        let (line, _) = err_at(&WORKSHOP.replace("date = \"2026-03-14\"", "date = 2026"));
+        assert!(line.is_some());
+    }
+
+    #[test]
     fn bad_duration_names_line_and_key() {
         let text = WORKSHOP.replace("duration = \"1h\"", "duration = \"an hour\"");
         let (line, msg) = err_at(&text);

@@ -17,6 +17,7 @@ use crate::output::{self, Format};
   havsim replay signals/grinder.wav --daily-hours 2 --settle 0.5
   havsim replay logger.csv --units g --glove bare --format csv > grinder.csv
   havsim replay signals/hammer-drill.wav --glove air-bladder --bands --plot spectra.svg
+  havsim replay signals/grinder.wav --daily-hours 2 --report grinder.html
 
 Without --glove: bare and every built-in glove (listed under --glove). Without --daily-hours:
 no A(8). More: havsim docs signals, havsim docs outputs")]
@@ -49,6 +50,10 @@ pub struct Args {
     /// Also plot the one-third-octave spectra at each site, one line per glove, to this SVG.
     #[arg(long, value_name = "FILE.svg")]
     plot: Option<PathBuf>,
+    /// Also write a self-contained HTML report of this recording (verdict, gloves compared,
+    /// plots, glove test, provenance) to this file; it must end in .html.
+    #[arg(long, value_name = "FILE.html")]
+    report: Option<PathBuf>,
 }
 
 pub fn run(a: Args) -> Result<ExitCode> {
@@ -58,6 +63,18 @@ pub fn run(a: Args) -> Result<ExitCode> {
         anyhow::bail!("--daily-hours must be more than 0 and at most 24 h, not {h}");
     }
     if let Some(p) = &a.plot {
+        havsim::signal::write::check_writable(p)?;
+    }
+    if let Some(p) = &a.report {
+        if !p
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("html"))
+        {
+            anyhow::bail!(
+                "--report {}: the report is HTML; give a file name ending in .html",
+                p.display()
+            );
+        }
         havsim::signal::write::check_writable(p)?;
     }
     let models = a.models.load()?;
@@ -70,7 +87,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         sites,
         settle_s: a.settle,
         integrator: a.integrator,
-        bands: a.bands || a.plot.is_some(),
+        bands: a.bands || a.plot.is_some() || a.report.is_some(),
         daily_hours: a.daily_hours,
         parallel: true,
         plans: None,
@@ -92,6 +109,11 @@ pub fn run(a: Args) -> Result<ExitCode> {
             &format!("One-third-octave spectra: {}", a.signal.display()),
         )?;
         output::write_atomic(path, svg.as_bytes())?;
+        eprintln!("havsim: wrote {}", path.display());
+    }
+    if let Some(path) = &a.report {
+        let html = havsim::report::html::replay_report(&r, &models, &a.signal)?;
+        output::write_atomic(path, html.as_bytes())?;
         eprintln!("havsim: wrote {}", path.display());
     }
     let mut text = render(&r, a.format.into())?;

@@ -11,7 +11,7 @@ use havsim_model::Model;
 
 use super::outputs::{BatchReport, OutputFiles};
 use super::replay::A8_FROM_NOTE;
-use super::{Table, html_text, report_error, sig};
+use super::{ReportError, Table, html_text, report_error, sig};
 use crate::Place;
 use crate::exposure::{ExposureReport, duration_text};
 use crate::glove_test::{GLOVE_TEST_NOTE, GloveTestResult};
@@ -178,7 +178,8 @@ fn label(c: &str) -> String {
     }
 }
 
-/// An SVG document made fit to sit inline: the `<?xml …?>` prolog and any doctype dropped, the
+/// An SVG document made fit to sit inline: the `<?xml …?>` prolog, any doctype and the SVG
+/// namespace declaration (HTML implies it) dropped, the
 /// root `<svg>` given `role="img"`, an `aria-label` and a `<title>` (where it has none), and a
 /// `viewBox` from its size (so CSS can scale it). `None` when it is not an SVG.
 pub fn inline_svg(svg: &str, label: &str) -> Option<String> {
@@ -191,7 +192,11 @@ pub fn inline_svg(svg: &str, label: &str) -> Option<String> {
         None => (open, false),
     };
     let label = html_text(label);
-    let mut tag = open.trim_end().to_string();
+    // inside HTML the parser puts <svg> in the SVG namespace itself: no URL needed
+    let mut tag = open
+        .replace(" xmlns=\"http://www.w3.org/2000/svg\"", "")
+        .trim_end()
+        .to_string();
     if !tag.contains(" role=") {
         tag.push_str(" role=\"img\"");
     }
@@ -665,7 +670,10 @@ pub fn batch_html(r: &BatchReport, files: &OutputFiles) -> String {
         }
         page.raw(&table_html(
             &rank,
-            &format!("{}: gloves ranked per site (a_w in m/s², lowest first)", tool.tool),
+            &format!(
+                "{}: gloves ranked per site (a_w in m/s², lowest first)",
+                tool.tool
+            ),
             A8_TABLE_NOTE,
         ));
         page.raw(&figure(
@@ -786,13 +794,16 @@ pub fn replay_html(x: &ReplayHtml) -> String {
         ));
     }
     page.raw("</section>\n<section>\n");
-    let plot = x.transmissibility_svg.as_deref().map_or(String::new(), |s| {
-        svg_figure(
-            s,
-            "Transmissibility of the model, bare and gloved",
-            "Transmissibility of the model, bare and gloved",
-        )
-    });
+    let plot = x
+        .transmissibility_svg
+        .as_deref()
+        .map_or(String::new(), |s| {
+            svg_figure(
+                s,
+                "Transmissibility of the model, bare and gloved",
+                "Transmissibility of the model, bare and gloved",
+            )
+        });
     glove_test_section(
         &mut page,
         &x.glove_test,
@@ -810,4 +821,233 @@ pub fn replay_html(x: &ReplayHtml) -> String {
     );
     page.raw("</section>\n</main>\n");
     page.finish()
+}
+
+/// `replay --report`'s HTML for the replay `r` of the recording `signal` with `models`: the day
+/// with this tool alone (when `r` has a daily duration, as `havsim exposure` gives it), the
+/// glove test, the spectra and transmissibility plots, the input files hashed.
+pub fn replay_report(
+    r: &ReplayResult,
+    models: &[Model],
+    signal: &std::path::Path,
+) -> Result<String, ReportError> {
+    let exposure = r.daily_hours.and_then(|h| {
+        crate::exposure::daily_exposure(
+            &[crate::exposure::ToolSpec {
+                name: signal.display().to_string(),
+                value: crate::exposure::ToolValue::Ahv(r.signal.a_hv),
+                duration_h: h,
+                units: Some(r.signal.units_applied),
+            }],
+            &havsim_signal::ReadOptions::default(),
+            0.0,
+        )
+        .ok()
+    });
+    let spectra_svg = if r.results.iter().any(|x| !x.bands.is_empty()) {
+        Some(super::replay::spectra_plot(
+            r,
+            &format!("One-third-octave spectra: {}", signal.display()),
+        )?)
+    } else {
+        None
+    };
+    let sites: Vec<havsim_model::Site> = models
+        .first()
+        .map(|m| m.default_sites().to_vec())
+        .unwrap_or_default();
+    let pts = crate::response::transmissibility(models, &sites, &crate::response::default_sweep());
+    let transmissibility_svg = Some(super::response::fig4_svg(models, &sites, &pts)?);
+    let mut inputs = vec![InputFile::new("signal", signal)];
+    inputs.extend(crate::provenance::model_files(models));
+    Ok(replay_html(&ReplayHtml {
+        result: r,
+        models,
+        exposure: exposure.as_ref(),
+        glove_test: crate::glove_test::glove_test(models).map_err(|e| e.to_string()),
+        spectra_svg,
+        transmissibility_svg,
+        inputs,
+    }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::batch::{BatchResult, run_batch};
+    use crate::report::outputs::batch_outputs;
+    use crate::scenario::Scenario;
+
+    const NASTY: &str = "<script>alert(\"x\")</script> & 'q'";
+
+    fn batch(report_table: &str, tool: &str) -> (BatchResult, Vec<Model>) {
+        let text = format!(
+            "[scenario]\nname = \"demo\"\ngloves = [\"bare\", \"air-bladder\"]\n{report_table}\n[[tools]]\nname = {tool:?}\nduration = \"2h\"\nsynth = \"grinder\"\n[tools.params]\nduration_s = 1\n"
+        );
+        let scenario = Scenario::parse(&text, std::path::Path::new("demo.toml")).unwrap();
+        let models = crate::models::load_models(None, &scenario.gloves).unwrap();
+        let r = run_batch(&scenario, &models, Some(1), &|_, _| {}).unwrap();
+        (r, models)
+    }
+
+    fn html_of(r: &BatchResult, models: &[Model]) -> String {
+        let report = BatchReport::new(r, models);
+        let files = batch_outputs(&report).unwrap();
+        let f = files.iter().find(|f| f.name == "report.html").unwrap();
+        String::from_utf8(f.bytes.clone()).unwrap()
+    }
+
+    /// A small XML tag checker: every element closed in order, attributes quoted, no stray `<`.
+    fn check_well_formed(html: &str) {
+        let body = html
+            .strip_prefix("<!DOCTYPE html>\n")
+            .expect("doctype first");
+        let mut stack: Vec<String> = Vec::new();
+        let mut rest = body;
+        while let Some(i) = rest.find('<') {
+            assert!(
+                !rest[..i].contains('>'),
+                "stray > before {:?}",
+                &rest[..i.min(80)]
+            );
+            let tail = &rest[i..];
+            let j = tail.find('>').expect("unclosed tag");
+            let tag = &tail[1..j];
+            assert!(!tag.contains('<'), "< inside a tag: {tag}");
+            if let Some(name) = tag.strip_prefix('/') {
+                let open = stack.pop().unwrap_or_default();
+                assert_eq!(open, name, "closing {name} while {open} is open");
+            } else if !tag.ends_with('/') {
+                let name: String = tag.chars().take_while(|c| !c.is_whitespace()).collect();
+                assert!(
+                    !["br", "meta", "img", "hr", "link", "input"].contains(&name.as_str()),
+                    "void element <{name}> not written as <{name}/>"
+                );
+                stack.push(name);
+            }
+            // attributes: name="value" pairs only
+            let attrs = tag.trim_end_matches('/');
+            let mut a = attrs
+                .splitn(2, char::is_whitespace)
+                .nth(1)
+                .unwrap_or("")
+                .trim();
+            while !a.is_empty() {
+                let eq = a
+                    .find("=\"")
+                    .unwrap_or_else(|| panic!("unquoted attribute in <{tag}>"));
+                let v = &a[eq + 2..];
+                let end = v.find('"').expect("attribute value closed");
+                a = v[end + 1..].trim_start();
+            }
+            rest = &tail[j + 1..];
+        }
+        assert!(stack.is_empty(), "left open: {stack:?}");
+    }
+
+    #[test]
+    fn report_is_self_contained_accessible_and_well_formed() {
+        let (r, models) = batch(
+            "[report]\nsite = \"Riverside\"\nassessor = \"A. Person\"",
+            "grinder",
+        );
+        let html = html_of(&r, &models);
+        check_well_formed(&html);
+        for bad in ["http", "<script", "src=", "href=", "url(", "@import"] {
+            assert!(!html.contains(bad), "{bad} in the report");
+        }
+        assert!(!html.contains("<?xml"));
+        let svgs: Vec<&str> = html.split("<svg").skip(1).collect();
+        assert!(svgs.len() >= 3, "plots embedded: {}", svgs.len());
+        for s in &svgs {
+            let open = &s[..s.find('>').unwrap()];
+            assert!(
+                open.contains("role=\"img\"") && open.contains("aria-label=\""),
+                "{open}"
+            );
+            assert!(
+                s[s.find('>').unwrap() + 1..].starts_with("<title>"),
+                "{open}"
+            );
+        }
+        // the order: header, verdict, per tool, glove test, provenance
+        let at = |s: &str| html.find(s).unwrap_or_else(|| panic!("{s} missing"));
+        assert!(at("<dt>Site</dt><dd>Riverside</dd>") < at("class=\"verdict"));
+        assert!(at("class=\"verdict") < at("Per tool: the gloves compared"));
+        assert!(at("Per tool: the gloves compared") < at("Virtual ISO 10819-style glove test"));
+        assert!(at("Virtual ISO 10819-style glove test") < at("Method and provenance"));
+        assert!(html.contains("<dt>Assessor</dt><dd>A. Person</dd>"));
+        assert!(!html.contains("<dt>Company</dt>") && !html.contains("<dt>Calibration</dt>"));
+        let e = r.exposure.as_ref().unwrap();
+        let word = if e.elv_exceeded {
+            "LIMIT EXCEEDED"
+        } else if e.eav_reached {
+            "ACTION VALUE REACHED"
+        } else {
+            "BELOW THE ACTION VALUE"
+        };
+        assert!(html.contains(&format!("<div class=\"word\">{word}</div>")));
+        assert!(html.contains(&sig(e.a8, 3)));
+        assert!(html.contains(env!("CARGO_PKG_VERSION")));
+        assert!(html.contains("z_tp") && html.contains("palm adapter"));
+        assert!(html.matches(&html_text(A8_TABLE_NOTE)).count() >= 4);
+        assert!(!html.contains("INCOMPLETE"));
+    }
+
+    #[test]
+    fn names_and_metadata_are_escaped() {
+        let (r, models) = batch(
+            &format!("[report]\ncompany = {NASTY:?}\nworker = \"a\\nb\""),
+            NASTY,
+        );
+        let html = html_of(&r, &models);
+        check_well_formed(&html);
+        assert!(!html.contains("<script"), "markup injected");
+        let esc = "&lt;script&gt;alert(&quot;x&quot;)&lt;/script&gt; &amp; &#39;q&#39;";
+        assert!(
+            html.contains(&format!("<dt>Company</dt><dd>{esc}</dd>")),
+            "metadata"
+        );
+        assert!(html.contains(&format!("<h3>{esc}</h3>")), "tool name");
+        assert!(html.contains("<dt>Worker</dt><dd>a b</dd>"));
+    }
+
+    #[test]
+    fn verdict_box_says_the_word_and_an_incomplete_day() {
+        let (r, _) = batch("", "grinder");
+        let mut e = r.exposure.clone().unwrap();
+        e.eav_reached = true;
+        e.elv_exceeded = true;
+        let b = verdict_box(Some(&e), &[]);
+        assert!(b.contains("class=\"verdict bad\"") && b.contains(">LIMIT EXCEEDED<"));
+        e.elv_exceeded = false;
+        assert!(verdict_box(Some(&e), &[]).contains(">ACTION VALUE REACHED<"));
+        e.eav_reached = false;
+        let b = verdict_box(Some(&e), &["drill <x>".into()]);
+        assert!(b.contains(">BELOW THE ACTION VALUE<") && b.contains("verdict ok"));
+        assert!(b.contains("INCOMPLETE DAY: drill &lt;x&gt;"), "{b}");
+        e.missing_tools = vec!["saw".into()];
+        assert!(verdict_box(Some(&e), &[]).contains("INCOMPLETE DAY: saw"));
+        assert!(verdict_box(None, &[]).contains(">NO VERDICT<"));
+    }
+
+    #[test]
+    fn inline_svg_drops_the_prolog_and_adds_a_text_alternative() {
+        let svg = "<?xml version=\"1.0\"?>\n<svg width=\"10\" height=\"5\" xmlns=\"http://www.w3.org/2000/svg\"><rect/></svg>\n";
+        let s = inline_svg(svg, "a <b>").unwrap();
+        assert_eq!(
+            s,
+            "<svg width=\"10\" height=\"5\" role=\"img\" aria-label=\"a &lt;b&gt;\" viewBox=\"0 0 10 5\"><title>a &lt;b&gt;</title><rect/></svg>"
+        );
+        let kept = inline_svg(
+            "<svg role=\"img\" aria-label=\"x\"><title>x</title></svg>",
+            "y",
+        )
+        .unwrap();
+        assert_eq!(
+            kept,
+            "<svg role=\"img\" aria-label=\"x\"><title>x</title></svg>"
+        );
+        assert!(inline_svg("not svg", "x").is_none());
+    }
 }

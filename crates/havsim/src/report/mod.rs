@@ -24,9 +24,7 @@ pub mod replay;
 pub mod response;
 pub mod table;
 
-pub use table::{
-    Format, Table, csv_cell, html_text, json, md_text, plain_text, report_error, sig,
-};
+pub use table::{Format, Table, csv_cell, html_text, json, md_text, plain_text, report_error, sig};
 
 /// Why a report could not be made.
 #[derive(Debug, thiserror::Error)]
