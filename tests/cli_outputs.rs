@@ -296,3 +296,67 @@ fn regression_glove_test_simulates_a_meaningless_duration() {
     let e = stderr(&o);
     assert!(e.contains("--fs 2500") && e.contains("sample at"), "{e}");
 }
+
+#[test]
+fn replay_report_writes_one_html_file_and_refuses_other_extensions() {
+    let d = tempfile::tempdir().unwrap();
+    let sig = d.path().join("g.csv");
+    let o = havsim(&[
+        "synth",
+        "grinder",
+        "--duration",
+        "1",
+        "--fs",
+        "5000",
+        "-o",
+        sig.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let html = d.path().join("r.html");
+    let o = havsim(&[
+        "replay",
+        sig.to_str().unwrap(),
+        "--glove",
+        "air-bladder",
+        "--daily-hours",
+        "2",
+        "--report",
+        html.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&html).unwrap();
+    assert!(text.starts_with("<!DOCTYPE html>") && text.ends_with("</html>\n"));
+    assert!(text.contains("<div class=\"word\">") && text.contains("SHA-256"));
+    assert!(!text.contains("<script") && !text.contains("http"));
+    let bad = d.path().join("r.pdf");
+    let o = havsim(&[
+        "replay",
+        sig.to_str().unwrap(),
+        "--report",
+        bad.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains(".html"), "{}", stderr(&o));
+    assert!(!bad.exists());
+}
+
+#[test]
+fn batch_writes_report_html_with_the_metadata() {
+    let d = tempfile::tempdir().unwrap();
+    let p = scenario(
+        d.path(),
+        &["grinder <b>"],
+        "[report]\ncompany = \"A & B <Ltd>\"\n",
+    );
+    let out = d.path().join("out");
+    let o = havsim(&["batch", p.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        names(&out).contains(&"report.html".to_string()),
+        "{:?}",
+        names(&out)
+    );
+    let text = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(text.contains("<dd>A &amp; B &lt;Ltd&gt;</dd>"));
+    assert!(text.contains("grinder &lt;b&gt;") && !text.contains("<b>"));
+}

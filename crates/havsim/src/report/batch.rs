@@ -115,20 +115,39 @@ pub fn ranking_table(r: &BatchResult) -> Table {
     let mut t = Table::new(&[("tool", ""), ("site", ""), ("gloves_best_first", "")]);
     for tool in &r.tools {
         for rk in &tool.ranking {
-            let list: Vec<String> = rk
-                .gloves
-                .iter()
-                .zip(&rk.a_w_rms)
-                .map(|(g, a)| format!("{g} ({})", sig(*a, 3)))
-                .collect();
             t.push(vec![
                 tool.tool.clone(),
                 rk.site.to_string(),
-                list.join(" < "),
+                ranking_text(rk),
             ]);
         }
     }
     t
+}
+
+/// One site's ranking as text: `gel-filled (3.69) < bare (3.81) < …`, a_w in m/s².
+pub fn ranking_text(rk: &crate::batch::Ranking) -> String {
+    let list: Vec<String> = rk
+        .gloves
+        .iter()
+        .zip(&rk.a_w_rms)
+        .map(|(g, a)| format!("{g} ({})", sig(*a, 3)))
+        .collect();
+    list.join(" < ")
+}
+
+/// A failure as one line, `tool (glove): error`, names escaped by `esc`, the error without
+/// excerpts of the input ([`report_error`]).
+pub fn failure_text(x: &crate::batch::ToolFailure, esc: impl Fn(&str) -> String) -> String {
+    format!(
+        "{}{}: {}",
+        esc(&x.tool),
+        x.glove
+            .as_ref()
+            .map(|g| format!(" ({})", esc(g.as_str())))
+            .unwrap_or_default(),
+        esc(&report_error(&x.error))
+    )
 }
 
 /// The batch in `format`: the summary people read (text, Markdown), or every row (CSV, JSON).
@@ -203,15 +222,7 @@ pub fn render(r: &BatchResult, format: Format) -> Result<String, ReportError> {
             if !r.failures.is_empty() {
                 out.push_str(&heading("Failed"));
                 for x in &r.failures {
-                    out.push_str(&format!(
-                        "- {}{}: {}\n",
-                        esc(&x.tool),
-                        x.glove
-                            .as_ref()
-                            .map(|g| format!(" ({})", esc(g.as_str())))
-                            .unwrap_or_default(),
-                        esc(&report_error(&x.error))
-                    ));
+                    out.push_str(&format!("- {}\n", failure_text(x, esc)));
                 }
             }
             out.push_str(&format!("\n{}\n{}\n", r.note, A8_FROM_NOTE));

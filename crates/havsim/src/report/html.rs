@@ -613,13 +613,8 @@ pub fn batch_html(r: &BatchReport, files: &OutputFiles) -> String {
         let mut ul = String::from("<ul>\n");
         for f in &res.failures {
             ul.push_str(&format!(
-                "<li>{}{}: {}</li>\n",
-                html_text(&f.tool),
-                f.glove
-                    .as_ref()
-                    .map(|g| format!(" ({})", html_text(g.as_str())))
-                    .unwrap_or_default(),
-                html_text(&report_error(&f.error))
+                "<li>{}</li>\n",
+                super::batch::failure_text(f, html_text)
             ));
         }
         ul.push_str("</ul>\n");
@@ -642,7 +637,7 @@ pub fn batch_html(r: &BatchReport, files: &OutputFiles) -> String {
             .map(|x| {
                 (
                     x.glove.to_string(),
-                    x.site.clone(),
+                    x.site,
                     x.a_w_rms,
                     x.change_vs_bare_pct,
                     Some(x.a8),
@@ -660,13 +655,7 @@ pub fn batch_html(r: &BatchReport, files: &OutputFiles) -> String {
         ));
         let mut rank = Table::new(&[("site", ""), ("gloves_best_first", "")]);
         for rk in &tool.ranking {
-            let list: Vec<String> = rk
-                .gloves
-                .iter()
-                .zip(&rk.a_w_rms)
-                .map(|(g, a)| format!("{g} ({})", sig(*a, 3)))
-                .collect();
-            rank.push(vec![rk.site.to_string(), list.join(" < ")]);
+            rank.push(vec![rk.site.to_string(), super::batch::ranking_text(rk)]);
         }
         page.raw(&table_html(
             &rank,
@@ -774,7 +763,7 @@ pub fn replay_html(x: &ReplayHtml) -> String {
         .map(|s| {
             (
                 s.glove.to_string(),
-                s.site.clone(),
+                s.site,
                 s.a_w_rms,
                 s.change_vs_bare_pct,
                 s.a8,
@@ -928,9 +917,8 @@ mod tests {
             // attributes: name="value" pairs only
             let attrs = tag.trim_end_matches('/');
             let mut a = attrs
-                .splitn(2, char::is_whitespace)
-                .nth(1)
-                .unwrap_or("")
+                .split_once(char::is_whitespace)
+                .map_or("", |x| x.1)
                 .trim();
             while !a.is_empty() {
                 let eq = a
