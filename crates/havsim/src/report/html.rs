@@ -257,6 +257,8 @@ pub fn verdict_box(e: Option<&ExposureReport>, missing: &[String]) -> String {
     };
     let (class, word) = if e.elv_exceeded {
         ("bad", "LIMIT EXCEEDED")
+    } else if e.band == "at ELV" {
+        ("bad", "AT THE LIMIT VALUE")
     } else if e.eav_reached {
         ("warn", "ACTION VALUE REACHED")
     } else {
@@ -1009,7 +1011,11 @@ mod tests {
         let b = verdict_box(Some(&e), &[]);
         assert!(b.contains("class=\"verdict bad\"") && b.contains(">LIMIT EXCEEDED<"));
         e.elv_exceeded = false;
+        e.band = "EAV reached".into();
         assert!(verdict_box(Some(&e), &[]).contains(">ACTION VALUE REACHED<"));
+        e.band = "at ELV".into();
+        assert!(verdict_box(Some(&e), &[]).contains(">AT THE LIMIT VALUE<"));
+        e.band = "below EAV".into();
         e.eav_reached = false;
         let b = verdict_box(Some(&e), &["drill <x>".into()]);
         assert!(b.contains(">BELOW THE ACTION VALUE<") && b.contains("verdict ok"));
