@@ -42,7 +42,8 @@ caption { caption-side: top; text-align: left; font-weight: bold; padding-bottom
 caption span.note { display: block; font-weight: normal; font-size: 0.9em; color: #333; }
 th, td { border: 1px solid var(--rule); padding: 0.2em 0.4em; text-align: left; vertical-align: top;
   overflow-wrap: anywhere; }
-th { background: #eee; }
+th { background: #eee; overflow-wrap: break-word; }
+.verdict th { width: 45%; }
 td.num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
 tr, figure, .verdict { break-inside: avoid; }
 code { font-size: 0.85em; overflow-wrap: anywhere; word-break: break-all; }
