@@ -156,10 +156,11 @@ document.body.appendChild(p);
     );
 }
 
-/// The pages the workshop report should print on (A4, the print stylesheet): measured once and
-/// kept here, so a layout change that suddenly doubles the paper is noticed.
+/// The pages the workshop report prints on (A4, the print stylesheet): measured once (looked at
+/// page by page: verdict, exposure, one tool per one to two pages, glove test, provenance with
+/// every parameter) and kept here, so a layout change that suddenly doubles the paper is noticed.
 fn expected_pages() -> usize {
-    7
+    11
 }
 
 #[test]
