@@ -1,35 +1,9 @@
 //! End-to-end tests of the `havsim` binary: what a user types, what they see.
 
+mod common;
+use common::{fails, havsim, ok, stderr, stdout};
+
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn havsim(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_havsim"))
-        .args(args)
-        .output()
-        .expect("the havsim binary runs")
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn ok(args: &[&str]) -> String {
-    let o = havsim(args);
-    assert!(o.status.success(), "havsim {args:?} failed: {}", stderr(&o));
-    stdout(&o)
-}
-
-fn fails(args: &[&str]) -> String {
-    let o = havsim(args);
-    assert!(!o.status.success(), "havsim {args:?} should fail");
-    assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
-    stderr(&o)
-}
 
 /// Reference values from tests/reference/model_freqresp.py (independent: numpy, matrices typed
 /// from the paper's equations).

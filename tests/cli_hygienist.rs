@@ -1,44 +1,9 @@
 //! End-to-end tests for hygienists: verdicts, help, docs, templates, installation.
 
+mod common;
+use common::{fails, havsim, havsim_in, ok, root, stderr, stdout};
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf()
-}
-
-fn havsim_in(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_havsim"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("the havsim binary runs")
-}
-
-fn havsim(args: &[&str]) -> Output {
-    havsim_in(&root(), args)
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn ok(args: &[&str]) -> String {
-    let o = havsim(args);
-    assert!(o.status.success(), "havsim {args:?} failed: {}", stderr(&o));
-    stdout(&o)
-}
-
-fn fails(args: &[&str]) -> String {
-    let o = havsim(args);
-    assert!(!o.status.success(), "havsim {args:?} should fail");
-    assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
-    stderr(&o)
-}
 
 fn json(args: &[&str]) -> serde_json::Value {
     let out = ok(args);

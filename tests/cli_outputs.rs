@@ -1,20 +1,12 @@
 //! End-to-end tests of what havsim writes: atomic, contained, escaped, never half a set.
 //! Regression tests are named after the defect they pin (reliability issue, items 11–16).
 
+mod common;
+use common::{havsim, stderr};
+
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Command;
 use std::time::{Duration, Instant};
-
-fn havsim(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_havsim"))
-        .args(args)
-        .output()
-        .expect("the havsim binary runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 fn names(d: &Path) -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(d)

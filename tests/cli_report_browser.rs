@@ -5,6 +5,9 @@
 //! Checked: a screenshot that is not blank, no element wider than an A4 page, the print-to-PDF
 //! page count, and the markup itself (well-formed, a text alternative on every figure).
 
+mod common;
+use common::root;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -12,10 +15,6 @@ use std::process::{Command, Output};
 const A4_WIDTH_PX: u32 = 794;
 /// CSS pixels of an A4 page's height (297 mm).
 const A4_HEIGHT_PX: u32 = 1123;
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf()
-}
 
 /// The browser: `$CHROMIUM`, else `chromium` or `chromium-browser` on PATH.
 fn chromium() -> PathBuf {
