@@ -111,8 +111,16 @@ document.querySelectorAll('body *').forEach(function (e) {
   var r = e.getBoundingClientRect();
   if (r.width > 0 && r.right > w + 1) bad.push(e.tagName + (e.id ? '#' + e.id : '') + ':' + Math.round(r.right));
 });
+var minText = 1e9;
+document.querySelectorAll('svg').forEach(function (s) {
+  var vb = s.viewBox.baseVal, scale = vb && vb.width ? s.getBoundingClientRect().width / vb.width : 1;
+  s.querySelectorAll('text').forEach(function (t) {
+    var px = parseFloat(window.getComputedStyle(t).fontSize);
+    if (px * scale < minText) minText = px * scale;
+  });
+});
 var p = document.createElement('pre'); p.id = 'overflow-probe';
-p.textContent = 'OVERFLOW ' + bad.length + ' ' + w + ' ' + bad.slice(0, 10).join(' ');
+p.textContent = 'OVERFLOW ' + bad.length + ' ' + w + ' ' + bad.slice(0, 10).join(' ') + ' MINTEXT ' + minText.toFixed(1);
 document.body.appendChild(p);
 </script></body>"#,
     );
@@ -137,6 +145,16 @@ document.body.appendChild(p);
         line.contains("OVERFLOW 0 "),
         "elements overflow the A4 width: {line}"
     );
+    // Plot text as printed: the SVGs scale to the column, their text with them (issue: ≥ 11 px).
+    let min_text: f64 = line
+        .rsplit("MINTEXT ")
+        .next()
+        .and_then(|v| v.trim().parse().ok())
+        .unwrap_or(0.0);
+    assert!(
+        min_text >= 11.0,
+        "plot text renders at {min_text} px in report.html (at least 11 px): {line}"
+    );
 
     // Print to PDF: A4 pages, about as many as the report's length needs.
     let pdf = dir.path().join("report.pdf");
@@ -156,10 +174,11 @@ document.body.appendChild(p);
 }
 
 /// The pages the workshop report prints on (A4, the print stylesheet): measured once (looked at
-/// page by page: verdict, exposure, one tool per one to two pages, glove test, provenance with
+/// page by page: verdict, exposure, one tool per one to two pages (plots two panels wide, at full
+/// size), glove test, provenance with
 /// every parameter) and kept here, so a layout change that suddenly doubles the paper is noticed.
 fn expected_pages() -> usize {
-    11
+    14
 }
 
 #[test]

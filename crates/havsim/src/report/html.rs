@@ -256,34 +256,65 @@ pub fn verdict_box(e: Option<&ExposureReport>, missing: &[String]) -> String {
     let Some(e) = e else {
         return "<div class=\"verdict\" role=\"status\"><div class=\"word\">NO VERDICT</div><p>No daily exposure: no tool could be evaluated, or no daily duration was given.</p></div>\n".into();
     };
+    let mut missing: Vec<&String> = missing.iter().collect();
+    for m in &e.missing_tools {
+        if !missing.contains(&m) {
+            missing.push(m);
+        }
+    }
+    // With tools missing, the A(8) is a lower bound: a value it already reaches holds for the
+    // whole day, one it does not reach is unknown, never "no".
+    let complete = missing.is_empty();
     let (class, word) = if e.elv_exceeded {
-        ("bad", "LIMIT EXCEEDED")
-    } else if e.band == "at ELV" {
-        ("bad", "AT THE LIMIT VALUE")
+        ("verdict bad", "LIMIT EXCEEDED")
+    } else if e.band == "at ELV" && complete {
+        ("verdict bad", "AT THE LIMIT VALUE")
+    } else if e.eav_reached && complete {
+        ("verdict warn", "ACTION VALUE REACHED")
     } else if e.eav_reached {
-        ("warn", "ACTION VALUE REACHED")
+        (
+            "verdict warn",
+            "ACTION VALUE REACHED; LIMIT UNKNOWN (INCOMPLETE DAY)",
+        )
+    } else if complete {
+        ("verdict ok", "BELOW THE ACTION VALUE")
     } else {
-        ("ok", "BELOW THE ACTION VALUE")
+        ("verdict", "NO VERDICT: INCOMPLETE DAY")
     };
-    let yes_no = |b: bool| if b { "yes" } else { "no" };
+    let reached = |b: bool| match (b, complete) {
+        (true, _) => "yes",
+        (false, true) => "no",
+        (false, false) => "unknown: tools are missing from the day",
+    };
     let mut out = format!(
-        "<div class=\"verdict {class}\" role=\"status\">\n<div class=\"word\">{word}</div>\n<table>\n<caption>The day at the handle<span class=\"note\">{}</span></caption>\n<tbody>\n",
+        "<div class=\"{class}\" role=\"status\">\n<div class=\"word\">{word}</div>\n<table>\n<caption>The day at the handle<span class=\"note\">{}</span></caption>\n<tbody>\n",
         html_text(A8_TABLE_NOTE)
     );
+    let at_least = if complete { "" } else { "at least " };
     let rows = [
         (
             "Daily exposure A(8) at the handle (from a_hv)",
-            format!("{} m/s²", sig(e.a8, 3)),
+            format!("{at_least}{} m/s²", sig(e.a8, 3)),
         ),
-        ("HSE exposure points", format!("{:.0}", e.points)),
-        ("Exposure time", duration_text(e.total_duration_h)),
+        ("HSE exposure points", format!("{at_least}{:.0}", e.points)),
+        (
+            "Exposure time",
+            if complete {
+                duration_text(e.total_duration_h)
+            } else {
+                format!(
+                    "{} of the tools evaluated (the missing tools' time is not in it)",
+                    duration_text(e.total_duration_h)
+                )
+            },
+        ),
         (
             "Action value (2.5 m/s², 100 points) reached",
-            yes_no(e.eav_reached).to_string(),
+            reached(e.eav_reached).to_string(),
         ),
         (
             "Limit value (5 m/s², 400 points) exceeded",
-            yes_no(e.elv_exceeded).to_string(),
+            reached(e.elv_exceeded).to_string(),
         ),
         (
             "Time of this work to the action value",
@@ -303,14 +334,13 @@ pub fn verdict_box(e: Option<&ExposureReport>, missing: &[String]) -> String {
         ));
     }
     out.push_str("</tbody>\n</table>\n");
-    out.push_str(&format!("<p>{}</p>\n", html_text(&e.verdict)));
-    let mut missing: Vec<&String> = missing.iter().collect();
-    for m in &e.missing_tools {
-        if !missing.contains(&m) {
-            missing.push(m);
-        }
-    }
-    if !missing.is_empty() {
+    let of = if complete {
+        ""
+    } else {
+        "Of the tools evaluated only: "
+    };
+    out.push_str(&format!("<p>{of}{}</p>\n", html_text(&e.verdict)));
+    if !complete {
         let list: Vec<&str> = missing.iter().map(|s| s.as_str()).collect();
         out.push_str(&format!(
             "<p class=\"incomplete\">INCOMPLETE DAY: {} could not be evaluated and {} missing from the A(8), which understates the day. Do not use it for compliance.</p>\n",
@@ -581,6 +611,17 @@ pub fn batch_html(r: &BatchReport, files: &OutputFiles) -> String {
                 res.tools
                     .iter()
                     .map(|t| format!("{} ({})", t.tool, duration_text(t.duration_h)))
+                    .chain(
+                        // a tool that failed as a whole is still part of the day: say so
+                        super::distinct(
+                            res.failures
+                                .iter()
+                                .filter(|f| f.glove.is_none())
+                                .map(|f| &f.tool),
+                        )
+                        .into_iter()
+                        .map(|t| format!("{t} (FAILED: not evaluated)")),
+                    )
                     .collect::<Vec<_>>()
                     .join("; "),
             ),
@@ -1018,12 +1059,36 @@ mod tests {
         assert!(verdict_box(Some(&e), &[]).contains(">AT THE LIMIT VALUE<"));
         e.band = "below EAV".into();
         e.eav_reached = false;
+        assert!(verdict_box(Some(&e), &[]).contains(">BELOW THE ACTION VALUE<"));
+        assert!(verdict_box(None, &[]).contains(">NO VERDICT<"));
+    }
+
+    /// A failed tool made an incomplete day "BELOW THE ACTION VALUE" in green: its A(8) is only
+    /// a lower bound, so what it does not reach is unknown.
+    #[test]
+    fn regression_incomplete_day_was_green_below_the_action_value() {
+        let (r, _) = batch("", "grinder");
+        let mut e = r.exposure.clone().unwrap();
+        e.band = "below EAV".into();
+        e.eav_reached = false;
+        e.elv_exceeded = false;
         let b = verdict_box(Some(&e), &["drill <x>".into()]);
-        assert!(b.contains(">BELOW THE ACTION VALUE<") && b.contains("verdict ok"));
+        assert!(b.contains(">NO VERDICT: INCOMPLETE DAY<"), "{b}");
+        assert!(!b.contains("verdict ok") && !b.contains("BELOW THE ACTION VALUE"));
+        assert!(b.contains("unknown: tools are missing") && b.contains("at least "));
+        assert!(!b.contains("<td>no</td>"), "{b}");
         assert!(b.contains("INCOMPLETE DAY: drill &lt;x&gt;"), "{b}");
         e.missing_tools = vec!["saw".into()];
         assert!(verdict_box(Some(&e), &[]).contains("INCOMPLETE DAY: saw"));
-        assert!(verdict_box(None, &[]).contains(">NO VERDICT<"));
+        // what the partial day already reaches holds for the whole day
+        e.eav_reached = true;
+        let b = verdict_box(Some(&e), &[]);
+        assert!(
+            b.contains("verdict warn") && b.contains("LIMIT UNKNOWN"),
+            "{b}"
+        );
+        e.elv_exceeded = true;
+        assert!(verdict_box(Some(&e), &[]).contains(">LIMIT EXCEEDED<"));
     }
 
     #[test]

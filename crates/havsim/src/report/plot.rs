@@ -542,7 +542,9 @@ fn legend_entries<'a>(series: impl IntoIterator<Item = (&'a str, Style)>) -> Vec
     out
 }
 
-const PANEL_W: u32 = 440;
+/// Panel width, px: two panels side by side fit an A4 report's text column (≈ 690 px) without
+/// scaling, so the 12 px text stays ≥ 11 px there.
+const PANEL_W: u32 = 340;
 const PANEL_H: u32 = 360;
 const MARGIN: u32 = 12;
 const X_AREA: u32 = 52;
@@ -561,8 +563,8 @@ fn step_points(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// Panels side by side (up to three per row), each with log-x and log-y axes: the layout of the
-/// seed paper's Fig. 4. Panels with no positive point are left out. Returns the SVG text.
+/// Panels side by side (up to two per row, so that a printed page shows the text at its size),
+/// each with log-x and log-y axes, as the seed paper's Fig. 4. Panels with no positive point are left out. Returns the SVG text.
 pub fn log_log_panels(
     title: &str,
     x_desc: &str,
@@ -574,11 +576,7 @@ pub fn log_log_panels(
         .iter()
         .filter(|p| p.series.iter().any(|s| s.points.iter().any(positive)))
         .collect();
-    let cols = if panels.len() == 4 {
-        2
-    } else {
-        panels.len().clamp(1, 3)
-    };
+    let cols = panels.len().clamp(1, 2);
     let rows = panels.len().div_ceil(cols).max(1);
     let w = PANEL_W * cols as u32;
     let entries = legend_entries(
@@ -761,7 +759,7 @@ pub fn grouped_bars(
         .map(|c| text_width(c, TICK_PX) as u32 + 24)
         .max()
         .unwrap_or(0)
-        .max(150);
+        .max(130); // four sites fit an A4 column at full size
     let right = if lines.is_empty() {
         MARGIN
     } else {
