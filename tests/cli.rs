@@ -590,6 +590,11 @@ fn library_hints_become_the_commands_flags() {
         ),
         (&["transmissibility", "--points", "1"][..], "--points"),
         (&["exposure", "--tool", "grinder=4"][..], "--tool"),
+        // a settling time is checked even when no tool is a signal file
+        (
+            &["exposure", "--tool", "g=4@2h", "--settle=-1"][..],
+            "--settle",
+        ),
         (&["glove-test", "--glove", "bare"][..], "--glove"),
     ] {
         let e = fails(args);

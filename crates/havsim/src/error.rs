@@ -158,7 +158,8 @@ pub enum JobError {
     },
     /// The glove test was given no glove.
     #[error(
-        "the glove test needs a glove: air-bladder, gel-filled or a glove file (bare has no glove surface)"
+        "the glove test needs a glove: {} or a glove file (bare has no glove surface)",
+        havsim_model::builtin_glove_names()
     )]
     NeedsGlove,
     /// A model lacks a site the job needs.

@@ -388,6 +388,10 @@ pub fn daily_exposure(
     if tools.is_empty() {
         return Err(JobError::NoTools);
     }
+    // refused even when no tool is a signal file: a wrong setting is never silently unused
+    if !(settle_s.is_finite() && settle_s >= 0.0) {
+        return Err(JobError::Settle { settle_s });
+    }
     let mut evaluated = Vec::with_capacity(tools.len());
     for t in tools {
         let (a_hv, units, signal) = match &t.value {
