@@ -108,16 +108,10 @@ impl DenseKernel {
                 for (c, x) in c.iter().zip(&st.x) {
                     y += c * x;
                 }
-                for (j, u) in inputs.iter().enumerate() {
-                    let e = &self.e[j][r];
-                    y = y + e[0] * u[k] + e[1] * st.u1[j] + e[2] * st.u2[j];
-                }
+                y = feedthrough(y, &self.e, r, inputs, k, &st.u1, &st.u2);
                 output[r * len + k] = y;
             }
-            for (j, u) in inputs.iter().enumerate() {
-                st.u2[j] = st.u1[j];
-                st.u1[j] = u[k];
-            }
+            shift_inputs(inputs, k, &mut st.u1, &mut st.u2);
         }
     }
 }
@@ -268,17 +262,39 @@ impl DopriKernel {
             }
             for r in 0..rows {
                 let mut y = self.c.row(r).dot(&st.x.transpose());
-                for (j, u) in inputs.iter().enumerate() {
-                    let e = &self.e[j][r];
-                    y = y + e[0] * u[k] + e[1] * st.u1[j] + e[2] * st.u2[j];
-                }
+                y = feedthrough(y, &self.e, r, inputs, k, &st.u1, &st.u2);
                 output[r * len + k] = y;
             }
-            for (j, u) in inputs.iter().enumerate() {
-                st.u2[j] = st.u1[j];
-                st.u1[j] = u[k];
-            }
+            shift_inputs(inputs, k, &mut st.u1, &mut st.u2);
             st.sample += 1;
         }
+    }
+}
+
+/// `y` plus output row `r`'s band-correction feed-through of every input at sample `k`:
+/// e0·u[k] + e1·u[k−1] + e2·u[k−2], added in input order (the order the kernels always used).
+#[inline]
+fn feedthrough(
+    mut y: f64,
+    e: &[Vec<[f64; FEEDTHROUGH_TAPS]>],
+    r: usize,
+    inputs: &[&[f64]],
+    k: usize,
+    u1: &[f64],
+    u2: &[f64],
+) -> f64 {
+    for (j, u) in inputs.iter().enumerate() {
+        let e = &e[j][r];
+        y = y + e[0] * u[k] + e[1] * u1[j] + e[2] * u2[j];
+    }
+    y
+}
+
+/// Moves every input's history one sample on: u[k−2] ← u[k−1] ← u[k].
+#[inline]
+fn shift_inputs(inputs: &[&[f64]], k: usize, u1: &mut [f64], u2: &mut [f64]) {
+    for (j, u) in inputs.iter().enumerate() {
+        u2[j] = u1[j];
+        u1[j] = u[k];
     }
 }
