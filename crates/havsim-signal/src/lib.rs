@@ -641,8 +641,10 @@ pub fn axis_of(name: &str) -> Option<usize> {
     ok.then_some(idx)
 }
 
-/// Chooses the drive channel and the axes; shared by the readers.
-pub(crate) fn choose_channels(
+/// Chooses the drive channel and the axes from the channel names (`wanted` as
+/// [`ReadOptions::channel`]), adding the notes that say why; shared by the readers and by
+/// in-memory sources that name their channels (the Python package's arrays).
+pub fn choose_channels(
     source_name: &str,
     names: &[String],
     wanted: Option<&str>,

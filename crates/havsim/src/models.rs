@@ -12,6 +12,12 @@ pub fn load_models(model_file: Option<&Path>, gloves: &[String]) -> Result<Vec<M
         Some(p) => ModelFile::from_path(p)?,
         None => ModelFile::builtin(),
     };
+    models_from(&file, gloves)
+}
+
+/// As [`load_models`], from a model file already read (the Python package keeps one in its
+/// `Model`).
+pub fn models_from(file: &ModelFile, gloves: &[String]) -> Result<Vec<Model>, ModelError> {
     let specs: Vec<String> = if gloves.is_empty() {
         havsim_model::default_gloves()
             .into_iter()
@@ -23,7 +29,7 @@ pub fn load_models(model_file: Option<&Path>, gloves: &[String]) -> Result<Vec<M
     let mut models: Vec<Model> = Vec::with_capacity(specs.len());
     for spec in &specs {
         let glove = Glove::resolve(spec)?;
-        let model = Model::build(&file, glove.as_ref())?;
+        let model = Model::build(file, glove.as_ref())?;
         if models.iter().any(|m| m.name == model.name) {
             return Err(ModelError {
                 file: spec.clone(),
