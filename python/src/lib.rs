@@ -432,7 +432,9 @@ fn havsim_py(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(transmissibility, m)?)?;
     m.add_function(wrap_pyfunction!(exposure, m)?)?;
-    m.add("HavsimError", py.get_type::<HavsimError>())?;
+    let base = py.get_type::<HavsimError>();
+    base.setattr("hint", py.None())?; // errors without a hint say so
+    m.add("HavsimError", base)?;
     m.add("SignalError", py.get_type::<SignalError>())?;
     m.add("ModelError", py.get_type::<ModelError>())?;
     m.add("HavsimWarning", py.get_type::<HavsimWarning>())?;

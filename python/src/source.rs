@@ -5,8 +5,8 @@
 //! double, and the samples pass through the same checked layer ([`Checked`]) as a file's.
 
 use havsim::signal::{
-    Checked, Decoder, RateAdvice, ReadOptions, SignalError, SignalInfo, SignalReport, SignalSource,
-    Units, UnitsSource, check_sample_rate, choose_channels,
+    Checked, Decoder, Hint, RateAdvice, ReadOptions, SignalError, SignalInfo, SignalReport,
+    SignalSource, Units, UnitsSource, check_sample_rate, choose_channels,
 };
 use numpy::ndarray::s;
 use numpy::prelude::*;
@@ -112,10 +112,20 @@ impl ArraySource {
         } else {
             vec!["z".into()]
         };
-        let mut notes = Vec::new();
+        // the notes of a CSV file read with the units and sample-rate options, in its order
+        let mut notes = vec![
+            format!(
+                "acceleration unit {units} from {}",
+                Hint::Units.option_words()
+            ),
+            format!(
+                "sample rate {} Hz from {}",
+                opts.fs,
+                Hint::SampleRate.option_words()
+            ),
+        ];
         let (drive_channel, axes) =
             choose_channels(SOURCE_NAME, &channel_names, None, &mut notes).map_err(job_err)?;
-        notes.push(format!("acceleration unit {units} from the units option"));
         let info = SignalInfo {
             source: SOURCE_NAME.into(),
             sample_rate_hz: opts.fs,
