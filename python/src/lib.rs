@@ -1,7 +1,7 @@
 //! The `havsim` Python module: havsim's jobs (replay, simulate, exposure, frequency response)
 //! driven from numpy arrays.
 //!
-//! Arrays are read a block at a time through [`source::ArraySource`], a checked
+//! Arrays are read a block at a time through `source::ArraySource`, a checked
 //! `havsim_signal` source like a file's, so every number is the library's, bit for bit the
 //! CLI's on the same samples. Results that the CLI prints as JSON are that same JSON, loaded
 //! as a dict. Simulation runs with the interpreter detached (other Python threads run).
@@ -21,8 +21,9 @@ use havsim::sim::Integrator;
 use havsim::{JobError, models::models_from};
 use numpy::prelude::*;
 use numpy::{Complex64, PyArray1, PyArrayDyn};
+use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
-use pyo3::types::{PyList, PyString};
+use pyo3::types::PyString;
 
 use errors::{HavsimError, ModelError, SignalError, job_err, job_error};
 use source::{ArrayOptions, ArraySource};
@@ -140,12 +141,22 @@ fn site_list(sites: Option<&Bound<'_, PyAny>>, models: &[HandArm]) -> PyResult<V
         .collect()
 }
 
+/// A site `model` lacks (a glove surface on the bare hand), named with those it has.
+fn no_such_site(model: &HandArm, site: Site) -> PyErr {
+    let has: Vec<String> = model.sites().iter().map(|s| s.to_string()).collect();
+    ModelError::new_err(format!(
+        "'{}' has no site '{site}': its sites are {}",
+        model.name,
+        has.join(", ")
+    ))
+}
+
 /// Gives each warning to Python's `warnings` (as the CLI prints them to stderr).
 fn warn_all(py: Python<'_>, warnings: &[String]) -> PyResult<()> {
     let category = py.get_type::<HavsimWarning>();
     for w in warnings {
         let text = CString::new(w.replace('\0', " ")).unwrap_or_default();
-        PyErr::warn(py, &category, &text, 2)?;
+        PyErr::warn(py, &category, &text, 1)?;
     }
     Ok(())
 }
@@ -171,7 +182,7 @@ fn run_replay(
     let mut src = ArraySource::new(x, read)?;
     let r = py
         .detach(|| havsim::replay::replay(&mut src, models, opts))
-        .map_err(job_error)?;
+        .map_err(|e| src.take_pending().unwrap_or_else(|| job_error(e)))?;
     warn_all(py, &r.signal.warnings)?;
     if let Some(w) = havsim::exposure::plausibility_warning(
         source::SOURCE_NAME,
@@ -297,13 +308,8 @@ fn simulate<'py>(
     let models = models_from(&model_file(model)?, &[spec]).map_err(job_err)?;
     let sites = site_list(sites, &models)?;
     for m in &models {
-        if let Some(s) = sites.iter().find(|s| m.coordinate_of(**s).is_none()) {
-            let has: Vec<String> = m.sites().iter().map(|s| s.to_string()).collect();
-            return Err(ModelError::new_err(format!(
-                "'{}' has no site '{s}': its sites are {}",
-                m.name,
-                has.join(", ")
-            )));
+        if let Some(&s) = sites.iter().find(|s| m.coordinate_of(**s).is_none()) {
+            return Err(no_such_site(m, s));
         }
     }
     let read = ArrayOptions {
@@ -327,7 +333,7 @@ fn simulate<'py>(
                 })?;
             Ok::<_, JobError>((out, warnings))
         })
-        .map_err(job_error)?;
+        .map_err(|e| src.take_pending().unwrap_or_else(|| job_error(e)))?;
     warn_all(py, &warnings)?;
     let n = out.len() / k.max(1);
     Ok(PyArray1::from_vec(py, out).reshape([n, k])?.into_any())
@@ -355,15 +361,7 @@ fn transmissibility<'py>(
     };
     let site: Site = site.parse().map_err(ModelError::new_err)?;
     let Some(i) = m.coordinate_of(site) else {
-        return Err(ModelError::new_err(format!(
-            "'{}' has no site '{site}': its sites are {}",
-            m.name,
-            m.sites()
-                .iter()
-                .map(|s| s.to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        )));
+        return Err(no_such_site(m, site));
     };
     let np = py.import("numpy")?;
     let f = np.call_method1("asarray", (freqs, "float64"))?;
@@ -392,14 +390,9 @@ fn transmissibility<'py>(
 /// HSE points, EAV/ELV, times to reach them, the ISO 5349-1 Annex C estimate, per tool.
 #[pyfunction]
 fn exposure(py: Python<'_>, tools: &Bound<'_, PyAny>) -> PyResult<Py<PyAny>> {
-    let tools: Vec<(String, f64, f64)> =
-        if tools.is_instance_of::<PyList>() || tools.hasattr("__iter__")? {
-            tools.extract()?
-        } else {
-            return Err(HavsimError::new_err(
-                "tools: give a list of (name, a_hv in m/s², hours)",
-            ));
-        };
+    let tools: Vec<(String, f64, f64)> = tools.extract().map_err(|_| {
+        PyTypeError::new_err("tools: give a list of (name, a_hv in m/s², hours) tuples")
+    })?;
     let specs = tools
         .iter()
         .map(|(name, a_hv, hours)| {

@@ -8,6 +8,8 @@ use havsim::signal::{
     Checked, Decoder, Hint, RateAdvice, ReadOptions, SignalError, SignalInfo, SignalReport,
     SignalSource, Units, UnitsSource, check_sample_rate, choose_channels,
 };
+use std::sync::Mutex;
+
 use numpy::ndarray::s;
 use numpy::prelude::*;
 use numpy::{PyArray2, PyArrayDyn};
@@ -40,6 +42,8 @@ struct ArrayFrames {
     pos: usize,
     /// Unit factor, applied as the CSV reader applies it (value × gain).
     gain: f64,
+    /// A Python exception raised between blocks (Ctrl-C: KeyboardInterrupt), to re-raise.
+    pending: Mutex<Option<PyErr>>,
 }
 
 impl Decoder for ArrayFrames {
@@ -68,6 +72,15 @@ impl Decoder for ArrayFrames {
             let v = ro.as_array();
             for (o, &x) in out.iter_mut().zip(v.slice(s![pos..pos + n, ..]).iter()) {
                 *o = x * gain;
+            }
+            // Ctrl-C in a notebook stops a long replay between two blocks
+            if let Err(e) = py.check_signals() {
+                if let Ok(mut p) = self.pending.lock() {
+                    *p = Some(e);
+                }
+                return Err(SignalError::Usage(format!(
+                    "{SOURCE_NAME}: reading stopped by a signal"
+                )));
             }
             Ok(())
         })?;
@@ -145,7 +158,13 @@ impl ArraySource {
             frames,
             pos: 0,
             gain: 1.0 * units.factor(),
+            pending: Mutex::new(None),
         })))
+    }
+
+    /// The exception that stopped reading (KeyboardInterrupt), if one did: it is what to raise.
+    pub fn take_pending(&self) -> Option<PyErr> {
+        self.0.get_ref().pending.lock().ok()?.take()
     }
 }
 

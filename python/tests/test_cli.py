@@ -7,6 +7,9 @@ import pytest
 import havsim
 from conftest import multisine, write_csv, write_float_wav
 
+# short records and offsets on purpose: their warnings are compared, not shown
+pytestmark = pytest.mark.filterwarnings("ignore::havsim.HavsimWarning")
+
 FS = 10_000.0
 # tones in the W_h range, a DC offset (the pre-roll path) and a partial cycle at the end
 TONES = [(31.5, 3.0, 0.3), (80.0, 5.0, 1.1), (250.0, 2.0, 2.0), (1000.0, 0.5, 0.0)]

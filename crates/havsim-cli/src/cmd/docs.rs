@@ -53,6 +53,11 @@ pub const TOPICS: &[(&str, &str, &str)] = &[
         "speed and memory, and how they were measured",
         include_str!("../../../../docs/performance.md"),
     ),
+    (
+        "python",
+        "the Python package: numpy arrays in, the same numbers out",
+        include_str!("../../../../docs/python.md"),
+    ),
 ];
 
 /// Print a documentation page; without a name, list them.

@@ -1,0 +1,151 @@
+"""Inputs, errors and threads: what the CLI cannot show."""
+
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import havsim
+from conftest import multisine
+
+FS = 10_000.0
+X = multisine(FS, 2.0, [(80.0, 4.0, 0.0), (250.0, 1.0, 0.5)])
+BUILTIN_TOML = Path(__file__).parents[2] / "crates/havsim-model/data/bent-arm.toml"
+
+pytestmark = pytest.mark.filterwarnings("ignore::havsim.HavsimWarning")
+
+
+@pytest.mark.parametrize("shape, words", [
+    ((100, 4), "has shape (100, 4): give one axis (n,) or three axes (n, 3)"),
+    ((3, 100), "has shape (3, 100): give the samples as rows"),
+    ((), "has shape (): give one axis"),
+    ((2, 5, 3), "has shape (2, 5, 3)"),
+])
+def test_a_wrong_shape_is_refused_with_the_shape(shape, words):
+    with pytest.raises(havsim.HavsimError, match=None) as e:
+        havsim.replay(np.zeros(shape), FS)
+    assert words in str(e.value)
+
+
+def test_non_finite_samples_name_their_frame_and_axis():
+    x = np.column_stack([X, X, X])
+    x[500, 1] = np.inf
+    with pytest.raises(havsim.SignalError) as e:
+        havsim.simulate(x, FS)
+    assert 'non-finite value (inf) at sample frame 500 (t = 0.050000 s), channel "y"' in str(e.value)
+
+
+@pytest.mark.parametrize("fs", [0.0, -1.0, float("nan"), float("inf"), 2e6, 1000.0])
+def test_a_bad_sample_rate_is_refused(fs):
+    with pytest.raises(havsim.SignalError) as e:
+        havsim.weighted_rms(X, fs)
+    assert "sample rate" in str(e.value)
+
+
+def test_errors_name_the_argument_to_change():
+    with pytest.raises(havsim.HavsimError) as e:
+        havsim.replay(X, FS, settle=-1.0)
+    assert e.value.hint == "settle="
+    with pytest.raises(havsim.SignalError) as e:
+        havsim.replay(X, FS, settle=5.0)  # nothing left after settling
+    assert e.value.hint == "settle="
+    with pytest.raises(havsim.HavsimError, match="daily_hours must be more than 0"):
+        havsim.replay(X, FS, daily_hours=30)
+    with pytest.raises(havsim.ModelError, match="no such glove"):
+        havsim.simulate(X, FS, glove="nope")
+    with pytest.raises(havsim.ModelError, match="'bare' has no site 'glove-palm'"):
+        havsim.simulate(X, FS, sites=["glove-palm"])
+    with pytest.raises(havsim.ModelError, match="unknown site 'elbow'"):
+        havsim.transmissibility([10.0], site="elbow")
+    with pytest.raises(havsim.HavsimError, match=r"freqs: -3 Hz is not a frequency > 0"):
+        havsim.transmissibility([10.0, -3.0])
+    with pytest.raises(havsim.HavsimError, match="holds complex numbers"):
+        havsim.weighted_rms(X + 0j, FS)
+    with pytest.raises(havsim.SignalError):
+        havsim.weighted_rms(np.zeros(0), FS)
+    with pytest.raises(havsim.HavsimError, match="no tools") as e:
+        havsim.exposure([])
+    with pytest.raises(havsim.HavsimError, match="contains '='"):
+        havsim.exposure([("a=b", 4.0, 2.0)])
+    with pytest.raises(havsim.ModelError):
+        havsim.Model.from_file("no-such-model.toml")
+    # every havsim error is a ValueError, as Python code expects of bad values
+    assert issubclass(havsim.SignalError, ValueError)
+
+
+def test_results_are_the_same_for_any_array_layout():
+    a = havsim.replay(X, FS, gloves="bare")
+    assert havsim.replay(X.tolist(), FS, gloves="bare") == a
+    assert havsim.replay(X.astype(np.float64)[:, None], FS, gloves="bare") == a
+    strided = np.repeat(X, 2)[::2]  # a non-contiguous view of the same values
+    assert not strided.flags.c_contiguous or strided.base is not None
+    assert havsim.replay(np.column_stack([X, X])[:, 1], FS, gloves="bare") == a
+    y = havsim.simulate(X, FS)
+    assert y.shape == (len(X), 3) and y.dtype == np.float64
+    # units: g is 9.80665 m/s²
+    assert havsim.weighted_rms(X / 9.80665, FS, units="g") == pytest.approx(havsim.weighted_rms(X, FS), rel=1e-14)
+    t = havsim.transmissibility(np.array([[10.0, 20.0], [40.0, 80.0]]))
+    assert t.shape == (2, 2) and t.dtype == np.complex128
+
+
+def test_a_model_file_works_where_the_cli_takes_model():
+    m = havsim.Model.from_file(BUILTIN_TOML)
+    assert m.name == havsim.Model.builtin().name and "fingers" in m.sites
+    assert m.default_sites == ["fingers", "palm", "forearm"]
+    assert havsim.replay(X, FS, gloves="gel-filled", model=m)["results"] == \
+        havsim.replay(X, FS, gloves="gel-filled")["results"]
+    assert np.array_equal(havsim.simulate(X, FS, model=str(BUILTIN_TOML)), havsim.simulate(X, FS))
+
+
+def test_warnings_reach_pythons_warnings():
+    with pytest.warns(havsim.HavsimWarning, match="ISO 5349-2 advises samples of at least 8 s"):
+        havsim.weighted_rms(X, FS)
+
+
+def test_the_interpreter_runs_other_threads_during_a_simulation():
+    # 60 s at 20 kHz through three sites: long enough to see; if the call held the GIL, the
+    # counting loop below could not run until it returned.
+    x = multisine(20_000.0, 60.0, [(80.0, 4.0, 0.0)])
+    done = threading.Event()
+    spans = {}
+
+    def work():
+        t0 = time.perf_counter()
+        havsim.simulate(x, 20_000.0, glove="gel-filled")
+        spans["simulate"] = time.perf_counter() - t0
+        done.set()
+
+    worker = threading.Thread(target=work)
+    worker.start()
+    ticks, t0 = 0, time.perf_counter()
+    while not done.is_set():
+        ticks += 1
+        time.sleep(0.001)
+    worker.join()
+    assert spans["simulate"] > 0.05
+    # each tick is >= 1 ms of sleep; with the GIL held there would be at most a couple
+    expected = spans["simulate"] / 0.001
+    assert ticks > 0.1 * expected, (ticks, spans)
+
+
+def test_ctrl_c_stops_a_long_replay():
+    # KeyboardInterrupt (SIGINT, as Ctrl-C in a notebook) is checked between blocks
+    import _thread
+
+    x = multisine(20_000.0, 600.0, [(80.0, 4.0, 0.0)])
+    timer = threading.Timer(0.05, _thread.interrupt_main)
+    timer.start()
+    t0 = time.perf_counter()
+    with pytest.raises(KeyboardInterrupt):
+        havsim.replay(x, 20_000.0)
+    timer.join()
+    assert time.perf_counter() - t0 < 3.0  # a 600 s replay of three models takes ~4 s
+
+
+def test_tools_must_be_name_value_hours_tuples():
+    with pytest.raises(TypeError, match=r"\(name, a_hv in m/s², hours\)"):
+        havsim.exposure([("grinder", 4.0)])
+    with pytest.raises(TypeError):
+        havsim.exposure("grinder=4@2h")
