@@ -149,3 +149,21 @@ def test_tools_must_be_name_value_hours_tuples():
         havsim.exposure([("grinder", 4.0)])
     with pytest.raises(TypeError):
         havsim.exposure("grinder=4@2h")
+
+
+def test_the_type_stubs_have_the_modules_signatures():
+    import ast
+    import inspect
+
+    stub_path = Path(havsim.__file__).parent / "__init__.pyi"
+    assert (stub_path.parent / "py.typed").is_file()
+    stub = ast.parse(stub_path.read_text())
+    funcs = {n.name: n for n in stub.body if isinstance(n, ast.FunctionDef)}
+    assert set(funcs) == {"weighted_rms", "replay", "simulate", "transmissibility", "exposure"}
+    for name, node in funcs.items():
+        params = inspect.signature(getattr(havsim, name)).parameters.values()
+        positional = [p.name for p in params if p.kind != p.KEYWORD_ONLY]
+        keyword = [p.name for p in params if p.kind == p.KEYWORD_ONLY]
+        assert [a.arg for a in node.args.args] == positional, name
+        assert [a.arg for a in node.args.kwonlyargs] == keyword, name
+        assert getattr(havsim, name).__doc__, name
