@@ -84,6 +84,10 @@ def test_results_are_the_same_for_any_array_layout():
     assert havsim.replay(np.column_stack([X, X])[:, 1], FS, gloves="bare") == a
     y = havsim.simulate(X, FS)
     assert y.shape == (len(X), 3) and y.dtype == np.float64
+    # three axes: z drives the model, as the CLI simulates a three-axis file
+    xyz = np.column_stack([0.3 * X, -X, X])
+    assert np.array_equal(havsim.simulate(xyz, FS), y)
+    assert havsim.replay(xyz, FS, gloves="bare")["results"][1:] == a["results"][1:]
     # units: g is 9.80665 m/s²
     assert havsim.weighted_rms(X / 9.80665, FS, units="g") == pytest.approx(havsim.weighted_rms(X, FS), rel=1e-14)
     t = havsim.transmissibility(np.array([[10.0, 20.0], [40.0, 80.0]]))
