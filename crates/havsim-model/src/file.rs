@@ -304,7 +304,7 @@ enum RawCoefficient {
     Name(String),
 }
 
-fn toml_error(file: &str, text: &str, err: toml::de::Error) -> ModelError {
+pub(crate) fn toml_error(file: &str, text: &str, err: toml::de::Error) -> ModelError {
     let line = err.span().map(|s| line_of(text, s.start));
     ModelError::new(file, line, plain_toml_message(err.message().trim()))
 }
@@ -383,7 +383,7 @@ pub fn read_limited(path: &Path, limit: u64) -> Result<String, String> {
     })
 }
 
-fn read_text(path: &Path) -> Result<String, ModelError> {
+pub(crate) fn read_text(path: &Path) -> Result<String, ModelError> {
     read_limited(path, MAX_FILE_BYTES)
         .map_err(|m| ModelError::new(&path.display().to_string(), None, m))
 }

@@ -19,6 +19,7 @@ mod assembly;
 mod error;
 pub mod file;
 mod gloves;
+pub mod model_set;
 pub mod modes;
 pub mod paper;
 mod site;
@@ -33,6 +34,9 @@ pub use error::ModelError;
 pub use file::{Glove, MAX_COORDINATES, MAX_FILE_BYTES, ModelFile, Parameter, Unit, read_limited};
 pub use gloves::{
     BARE, BUILTIN_GLOVES, BuiltinGlove, builtin_glove, builtin_glove_names, default_gloves,
+};
+pub use model_set::{
+    Axis, BUILTIN_MODEL_SET, BUILTIN_MODELS, BuiltinModel, ModelSet, builtin_model_names,
 };
 pub use modes::Modes;
 pub use site::{MAX_SITE_NAME, MAX_SITE_NAMES, Site};

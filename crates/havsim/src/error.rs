@@ -162,6 +162,16 @@ pub enum JobError {
         havsim_model::builtin_glove_names()
     )]
     NeedsGlove,
+    /// A tri-axial replay was given a recording without three acceleration axes.
+    #[error(
+        "{signal}: a tri-axial replay needs three acceleration axes (x, y, z); this signal has channels {channels}. Record all three axes, or replay the single axis without a model set"
+    )]
+    NotTriaxial {
+        /// The signal.
+        signal: String,
+        /// Its channel names.
+        channels: String,
+    },
     /// A model lacks a site the job needs.
     #[error("{model}: no site {site}")]
     NoSite {
