@@ -5,11 +5,15 @@ use std::path::Path;
 use havsim_model::{Glove, Model, ModelError, ModelFile};
 
 /// Builds one model per glove spec (`bare`, a built-in glove name, or a glove file), from the
-/// built-in bent-arm model or from `model_file`. An empty `gloves` means
+/// built-in bent-arm model or from `model_file` (a path, or a built-in model's name such as
+/// `dong2013-xh` when no such file exists). An empty `gloves` means
 /// [`havsim_model::default_gloves`]: the bare hand and every built-in glove.
 pub fn load_models(model_file: Option<&Path>, gloves: &[String]) -> Result<Vec<Model>, ModelError> {
     let file = match model_file {
-        Some(p) => ModelFile::from_path(p)?,
+        Some(p) => match p.to_str().and_then(ModelFile::builtin_named) {
+            Some(builtin) if !p.exists() => builtin,
+            _ => ModelFile::from_path(p)?,
+        },
         None => ModelFile::builtin(),
     };
     let specs: Vec<String> = if gloves.is_empty() {

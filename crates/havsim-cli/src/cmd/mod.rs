@@ -19,7 +19,8 @@ pub struct ModelArgs {
     #[arg(long = "glove", value_name = "NAME|FILE", help = glove_help())]
     pub gloves: Vec<String>,
     /// A model file to use instead of the built-in bent-arm model (`havsim model template`
-    /// prints it; `havsim docs model` explains it). Default: the built-in model.
+    /// prints it; `havsim docs model` explains it), or a built-in model's name (`bent-arm`,
+    /// `dong2013-xh` for x_h, `dong-topology-yh-fit` for y_h). Default: the built-in bent-arm.
     #[arg(long = "model", value_name = "FILE")]
     pub model_file: Option<PathBuf>,
 }

@@ -18,6 +18,7 @@ use crate::output::{self, Format};
   havsim replay logger.csv --units g --glove bare --format csv > grinder.csv
   havsim replay signals/hammer-drill.wav --glove air-bladder --bands --plot spectra.svg
   havsim replay signals/grinder.wav --daily-hours 2 --report grinder.html
+  havsim replay triaxial.csv --model-set tri-axial --daily-hours 2
 
 Without --glove: bare and every built-in glove (listed under --glove). Without --daily-hours:
 no A(8). More: havsim docs signals, havsim docs outputs")]
@@ -50,6 +51,12 @@ pub struct Args {
     /// Also plot the one-third-octave spectra at each site, one line per glove, to this SVG.
     #[arg(long, value_name = "FILE.svg")]
     plot: Option<PathBuf>,
+    /// Drive each axis of a three-axis recording through its own model and report per site the
+    /// W_h value along x_h, y_h, z_h and their vector sum a_hv: `tri-axial` (the built-in set:
+    /// Dong et al. 2013 x_h, a fitted y_h, the bent-arm z_h; `havsim docs model`) or a model-set
+    /// file. Gloves act only on axes whose model has a gloved network (z_h).
+    #[arg(long, value_name = "NAME|FILE", conflicts_with = "model_file")]
+    model_set: Option<String>,
     /// Also write a self-contained HTML report of this recording (verdict, gloves compared,
     /// plots, glove test, provenance) to this file; it must end in .html.
     #[arg(long, value_name = "FILE.html")]
@@ -76,6 +83,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
             );
         }
         havsim::signal::write::check_writable(p)?;
+    }
+    if let Some(set) = &a.model_set {
+        return run_triaxial(&a, set);
     }
     let models = a.models.load()?;
     let sites = parse_sites(
@@ -124,5 +134,39 @@ pub fn run(a: Args) -> Result<ExitCode> {
         ));
     }
     output::print(&text)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `replay --model-set`: each axis through its model.
+fn run_triaxial(a: &Args, set: &str) -> Result<ExitCode> {
+    if a.plot.is_some() || a.report.is_some() || a.bands {
+        anyhow::bail!(
+            "--plot, --report and --bands are not available with --model-set yet: run them on the single-axis replay (without --model-set)"
+        );
+    }
+    let set = havsim::model::ModelSet::resolve(set)?;
+    let sites = parse_sites(&a.sites, &set.sites())?;
+    let gloves: Vec<String> = if a.models.gloves.is_empty() {
+        havsim::model::default_gloves()
+            .into_iter()
+            .map(String::from)
+            .collect()
+    } else {
+        a.models.gloves.clone()
+    };
+    let opts = ReplayOptions {
+        sites,
+        settle_s: a.settle,
+        integrator: a.integrator,
+        bands: false,
+        daily_hours: a.daily_hours,
+        parallel: true,
+        plans: None,
+    };
+    let open = havsim::triaxial::file_opener(&a.signal, a.read.read_options()?);
+    let r = havsim::triaxial::replay_triaxial(&open, &set, &gloves, &opts)
+        .with_context(|| format!("replaying {}", a.signal.display()))?;
+    report_warnings(&r.signal.notes, &r.signal.warnings);
+    output::print(&havsim::report::triaxial::render(&r, a.format.into())?)?;
     Ok(ExitCode::SUCCESS)
 }

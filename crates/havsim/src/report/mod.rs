@@ -7,8 +7,8 @@
 //! - [`table`]: [`Table`] (aligned text, CSV, Markdown), number formatting ([`sig`]) and the
 //!   escaping each format needs (names come from users).
 //! - [`plot`]: SVG plots (plotters' SVG backend: no system libraries).
-//! - [`model`], [`replay`], [`exposure`], [`response`], [`glove_test`], [`batch`]: one
-//!   renderer per job.
+//! - [`model`], [`replay`], [`triaxial`], [`exposure`], [`response`], [`glove_test`],
+//!   [`batch`]: one renderer per job.
 //! - [`html`]: the self-contained HTML report (`report.html`, `replay --report`).
 //! - [`outputs`]: the files a batch writes, as a registry of [`outputs::BatchOutput`]s; a new
 //!   batch output is one impl added to [`outputs::registry`].
@@ -23,6 +23,7 @@ pub mod plot;
 pub mod replay;
 pub mod response;
 pub mod table;
+pub mod triaxial;
 
 pub use table::{Format, Table, csv_cell, html_text, json, md_text, plain_text, report_error, sig};
 
