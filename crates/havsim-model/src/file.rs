@@ -211,6 +211,9 @@ pub struct ModelFile {
     /// The prescribed handle displacements, in input order (`[model] inputs`, else [`HANDLE`]
     /// alone): column j of the input matrices belongs to input j.
     pub inputs: Vec<String>,
+    /// The handle axis the model describes (`[model] axis = "x_h" | "y_h" | "z_h"`, else
+    /// z_h, the seed model's): which ISO 10068 reference it is compared with.
+    pub axis: crate::Axis,
 }
 
 /// A parsed glove file.
@@ -259,6 +262,7 @@ struct RawModelHeader {
     sites: Option<Spanned<Vec<String>>>,
     default_sites: Option<Spanned<Vec<String>>>,
     inputs: Option<Spanned<Vec<String>>>,
+    axis: Option<Spanned<String>>,
 }
 
 #[derive(Deserialize)]
@@ -764,6 +768,19 @@ impl ModelFile {
         let raw: RawModelFile = toml::from_str(text).map_err(|e| toml_error(file, text, e))?;
         let parameters = parse_parameters(file, text, raw.parameters)?;
         let inputs = parse_inputs(file, text, raw.model.inputs)?;
+        let axis = match raw.model.axis {
+            None => crate::Axis::Z,
+            Some(a) => crate::Axis::parse(a.get_ref()).ok_or_else(|| {
+                ModelError::new(
+                    file,
+                    Some(line_of(text, a.span().start)),
+                    format!(
+                        "axis \"{}\" is not a handle axis: write \"x_h\", \"y_h\" or \"z_h\"",
+                        a.get_ref()
+                    ),
+                )
+            })?,
+        };
         let bare = parse_network(file, text, raw.bare, &inputs)?;
         let gloved = raw
             .gloved
@@ -787,6 +804,7 @@ impl ModelFile {
             sites,
             default_sites,
             inputs,
+            axis,
         })
     }
 }

@@ -48,6 +48,16 @@ impl Axis {
         }
     }
 
+    /// `x_h`, `x` (and the same for y, z), as files write it.
+    pub fn parse(text: &str) -> Option<Axis> {
+        match text.trim() {
+            "x_h" | "x" => Some(Axis::X),
+            "y_h" | "y" => Some(Axis::Y),
+            "z_h" | "z" => Some(Axis::Z),
+            _ => None,
+        }
+    }
+
     /// 0, 1, 2 for x, y, z.
     pub fn index(self) -> usize {
         self as usize
@@ -289,6 +299,16 @@ mod tests {
         assert_eq!(set.sites(), [Site::FINGERS, Site::PALM, Site::FOREARM]);
         assert_eq!(set.model(Axis::Z).name, "bent-arm");
         assert_eq!(set.model(Axis::X).name, "dong2013-xh");
+        for axis in Axis::ALL {
+            assert_eq!(
+                set.model(axis).axis,
+                axis,
+                "the set's {axis} model declares its axis"
+            );
+        }
+        for m in BUILTIN_MODELS {
+            assert_eq!(ModelFile::builtin_named(m.name).unwrap().axis, m.axis);
+        }
     }
 
     /// Dong et al. (2013) publish the undamped frequencies of M0, M1, M2 with the handle held
