@@ -20,6 +20,11 @@ use crate::plan::{FEEDTHROUGH_TAPS, Plan};
 /// Blocks per group: one 512-bit vector of f64 per coefficient.
 pub(crate) const LANES: usize = 8;
 
+/// Samples per chunk of the chunked kernel: the recurrence runs a chunk, then the output rows
+/// run over it with samples in SIMD lanes (no horizontal sum per row and sample). 32 keeps the
+/// scratch of three groups (24 KB) in L1.
+const CHUNK: usize = 32;
+
 /// The modal form of one plan: 2×2 blocks, their inputs and the folded output rows.
 #[derive(Debug, Clone)]
 pub(crate) struct ModalForm {
@@ -267,6 +272,11 @@ pub(crate) struct ModalState {
     /// u_j[k−1] and u_j[k−2] per input j.
     u1: Vec<f64>,
     u2: Vec<f64>,
+    /// Scratch of the chunked kernel: per group, the folded state after each step of a chunk,
+    /// sample-major (`[g][k][zr 0..LANES, zi 0..LANES]`) and then state-major
+    /// (`[g][lane][k]`), so the output rows run with samples in SIMD lanes.
+    by_sample: Vec<[f64; 2 * LANES]>,
+    by_state: Vec<[f64; CHUNK]>,
 }
 
 impl ModalState {
@@ -351,6 +361,8 @@ impl ModalBank {
             zi: vec![[0.0; LANES]; ng],
             u1: vec![0.0; m],
             u2: vec![0.0; m],
+            by_sample: vec![[0.0; 2 * LANES]; ng * CHUNK],
+            by_state: vec![[0.0; CHUNK]; ng * 2 * LANES],
         }
     }
 
@@ -383,7 +395,7 @@ impl ModalBank {
             len
         );
         match self.isa.kind() {
-            Kind::Scalar => self.dispatch(st, inputs, output),
+            Kind::Scalar => self.dispatch::<false>(st, inputs, output),
             // SAFETY: an Isa of this kind exists only after `Isa::avx512` detected the features.
             #[cfg(target_arch = "x86_64")]
             Kind::Avx512 => unsafe { self.process_avx512(st, inputs, output) },
@@ -396,36 +408,41 @@ impl ModalBank {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx2,fma")]
     fn process_avx512(&self, st: &mut ModalState, inputs: &[&[f64]], output: &mut [f64]) {
-        self.dispatch(st, inputs, output)
+        self.dispatch::<true>(st, inputs, output)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     fn process_avx2(&self, st: &mut ModalState, inputs: &[&[f64]], output: &mut [f64]) {
-        self.dispatch(st, inputs, output)
+        self.dispatch::<true>(st, inputs, output)
     }
 
     /// Up to four groups (e.g. bare + two gloves = 3): the state and the step coefficients live
     /// in fixed-size locals the compiler keeps in registers. More: the same arithmetic with the
     /// state in memory. Several inputs: the general kernel.
     #[inline(always)]
-    fn dispatch(&self, st: &mut ModalState, inputs: &[&[f64]], output: &mut [f64]) {
+    fn dispatch<const SIMD: bool>(
+        &self,
+        st: &mut ModalState,
+        inputs: &[&[f64]],
+        output: &mut [f64],
+    ) {
         let [input] = inputs else {
             return self.several_inputs(st, inputs, output);
         };
         if self.group_rows.is_none() {
-            return self.dynamic(st, input, output);
+            return self.dynamic::<SIMD>(st, input, output);
         }
         match self.groups.len() {
-            1 => self.fixed::<1>(st, input, output),
-            2 => self.fixed::<2>(st, input, output),
-            3 => self.fixed::<3>(st, input, output),
-            4 => self.fixed::<4>(st, input, output),
-            _ => self.dynamic(st, input, output),
+            1 => self.fixed::<SIMD, 1>(st, input, output),
+            2 => self.fixed::<SIMD, 2>(st, input, output),
+            3 => self.fixed::<SIMD, 3>(st, input, output),
+            4 => self.fixed::<SIMD, 4>(st, input, output),
+            _ => self.dynamic::<SIMD>(st, input, output),
         }
     }
 
-    /// One step of one group (the same expression in both kernels, so they agree bit for bit).
+    /// One step of one group (the same expression in every kernel, so they agree bit for bit).
     #[inline(always)]
     fn step(g: &Group, zr: &mut [f64; LANES], zi: &mut [f64; LANES], u1: f64) {
         for l in 0..LANES {
@@ -435,7 +452,7 @@ impl ModalBank {
         }
     }
 
-    /// One output value (same order of operations in both kernels).
+    /// One output value (same order of operations in every kernel).
     #[inline(always)]
     fn out(row: &Row, zr: &[[f64; LANES]], zi: &[[f64; LANES]], u: f64, u1: f64, u2: f64) -> f64 {
         let mut acc = [0.0f64; LANES];
@@ -444,8 +461,13 @@ impl ModalBank {
                 acc[l] = cr[l].mul_add(zr[l], ci[l].mul_add(zi[l], acc[l]));
             }
         }
-        let s = ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7]));
-        s + Self::feedthrough(&row.e, u, u1, u2)
+        Self::tree(&acc) + Self::feedthrough(&row.e, u, u1, u2)
+    }
+
+    /// The lanes' sum, always in this order.
+    #[inline(always)]
+    fn tree(acc: &[f64; LANES]) -> f64 {
+        ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7]))
     }
 
     #[inline(always)]
@@ -453,38 +475,123 @@ impl ModalBank {
         e[0].mul_add(u, e[1].mul_add(u1, e[2] * u2))
     }
 
+    /// Up to four groups: state and step coefficients in fixed-size locals the compiler keeps
+    /// in registers.
     #[inline(always)]
-    fn fixed<const G: usize>(&self, st: &mut ModalState, input: &[f64], output: &mut [f64]) {
-        let len = input.len();
+    fn fixed<const SIMD: bool, const G: usize>(
+        &self,
+        st: &mut ModalState,
+        input: &[f64],
+        output: &mut [f64],
+    ) {
         let groups: [Group; G] = std::array::from_fn(|g| self.groups[g]);
-        let Some(group_rows) = self.group_rows.as_ref() else {
-            return self.dynamic(st, input, output);
-        };
         let mut zr: [[f64; LANES]; G] = std::array::from_fn(|g| st.zr[g]);
         let mut zi: [[f64; LANES]; G] = std::array::from_fn(|g| st.zi[g]);
-        let (mut u1, mut u2) = (st.u1[0], st.u2[0]);
-        for (k, &u) in input.iter().enumerate() {
-            for g in 0..G {
-                Self::step(&groups[g], &mut zr[g], &mut zi[g], u1);
-            }
-            for g in 0..G {
-                for &r in &group_rows[g] {
-                    let row = &self.rows[r];
-                    let one_r = std::slice::from_ref(&zr[g]);
-                    let one_i = std::slice::from_ref(&zi[g]);
-                    output[r * len + k] = Self::out(row, one_r, one_i, u, u1, u2);
+        let len = input.len();
+        for at in (0..len).step_by(CHUNK) {
+            let chunk = &input[at..len.min(at + CHUNK)];
+            let mut u1 = st.u1[0];
+            for (k, &u) in chunk.iter().enumerate() {
+                for g in 0..G {
+                    Self::step(&groups[g], &mut zr[g], &mut zi[g], u1);
+                    Self::keep(&mut st.by_sample[g * CHUNK + k], &zr[g], &zi[g]);
                 }
+                u1 = u;
             }
-            u2 = u1;
-            u1 = u;
+            self.outputs::<SIMD>(st, chunk, at, len, output);
         }
         st.zr[..G].copy_from_slice(&zr);
         st.zi[..G].copy_from_slice(&zi);
-        (st.u1[0], st.u2[0]) = (u1, u2);
+    }
+
+    /// Any number of groups, state in memory; the same arithmetic as [`Self::fixed`].
+    #[inline(always)]
+    fn dynamic<const SIMD: bool>(&self, st: &mut ModalState, input: &[f64], output: &mut [f64]) {
+        let len = input.len();
+        for at in (0..len).step_by(CHUNK) {
+            let chunk = &input[at..len.min(at + CHUNK)];
+            let mut u1 = st.u1[0];
+            for (k, &u) in chunk.iter().enumerate() {
+                for (g, grp) in self.groups.iter().enumerate() {
+                    let (zr, zi) = (&mut st.zr[g], &mut st.zi[g]);
+                    Self::step(grp, zr, zi, u1);
+                    Self::keep(&mut st.by_sample[g * CHUNK + k], zr, zi);
+                }
+                u1 = u;
+            }
+            self.outputs::<SIMD>(st, chunk, at, len, output);
+        }
     }
 
     #[inline(always)]
-    fn dynamic(&self, st: &mut ModalState, input: &[f64], output: &mut [f64]) {
+    fn keep(to: &mut [f64; 2 * LANES], zr: &[f64; LANES], zi: &[f64; LANES]) {
+        to[..LANES].copy_from_slice(zr);
+        to[LANES..].copy_from_slice(zi);
+    }
+
+    /// The output rows of one chunk (its states in `st.by_sample`), written at `at` of each
+    /// planar row of length `len`; then the input history moves past the chunk. Per sample the
+    /// same operations as [`Self::out`], with samples in SIMD lanes.
+    #[inline(always)]
+    fn outputs<const SIMD: bool>(
+        &self,
+        st: &mut ModalState,
+        chunk: &[f64],
+        at: usize,
+        len: usize,
+        output: &mut [f64],
+    ) {
+        let n = chunk.len();
+        assert!(n <= CHUNK);
+        for g in 0..self.groups.len() {
+            transpose::<SIMD>(
+                &st.by_sample[g * CHUNK..g * CHUNK + n],
+                &mut st.by_state[g * 2 * LANES..(g + 1) * 2 * LANES],
+            );
+        }
+        // u[k−1], u[k−2] of every sample of the chunk.
+        let (mut h1, mut h2) = ([0.0; CHUNK], [0.0; CHUNK]);
+        let (mut u1, mut u2) = (st.u1[0], st.u2[0]);
+        for k in 0..n {
+            (h1[k], h2[k]) = (u1, u2);
+            u2 = u1;
+            u1 = chunk[k];
+        }
+        (st.u1[0], st.u2[0]) = (u1, u2);
+        for (r, row) in self.rows.iter().enumerate() {
+            let out = &mut output[r * len + at..r * len + at + n];
+            let f = row.first_group;
+            let zs = &st.by_state[f * 2 * LANES..(f + row.cr.len()) * 2 * LANES];
+            if let ([cr], [ci]) = (row.cr.as_slice(), row.ci.as_slice()) {
+                for k in 0..n {
+                    let mut acc = [0.0f64; LANES];
+                    for l in 0..LANES {
+                        acc[l] = cr[l].mul_add(zs[l][k], ci[l].mul_add(zs[LANES + l][k], 0.0));
+                    }
+                    out[k] = Self::tree(&acc) + Self::feedthrough(&row.e, chunk[k], h1[k], h2[k]);
+                }
+            } else {
+                let mut acc = [[0.0f64; CHUNK]; LANES];
+                for ((cr, ci), zs) in row.cr.iter().zip(&row.ci).zip(zs.chunks_exact(2 * LANES)) {
+                    for l in 0..LANES {
+                        for k in 0..n {
+                            acc[l][k] =
+                                cr[l].mul_add(zs[l][k], ci[l].mul_add(zs[LANES + l][k], acc[l][k]));
+                        }
+                    }
+                }
+                for k in 0..n {
+                    let a: [f64; LANES] = std::array::from_fn(|l| acc[l][k]);
+                    out[k] = Self::tree(&a) + Self::feedthrough(&row.e, chunk[k], h1[k], h2[k]);
+                }
+            }
+        }
+    }
+
+    /// The reference the chunked kernels must equal bit for bit: one step and one output per
+    /// sample, state in memory.
+    #[cfg(test)]
+    fn per_sample(&self, st: &mut ModalState, input: &[f64], output: &mut [f64]) {
         let len = input.len();
         let (mut u1, mut u2) = (st.u1[0], st.u2[0]);
         for (k, &u) in input.iter().enumerate() {
@@ -492,8 +599,7 @@ impl ModalBank {
                 Self::step(g, zr, zi, u1);
             }
             for (r, row) in self.rows.iter().enumerate() {
-                let n = row.cr.len();
-                let f = row.first_group;
+                let (f, n) = (row.first_group, row.cr.len());
                 output[r * len + k] = Self::out(row, &st.zr[f..f + n], &st.zi[f..f + n], u, u1, u2);
             }
             u2 = u1;
@@ -542,6 +648,134 @@ impl ModalBank {
             for (j, u) in inputs.iter().enumerate() {
                 st.u2[j] = st.u1[j];
                 st.u1[j] = u[k];
+            }
+        }
+    }
+}
+
+/// `to[s][k] = from[k][s]`: a chunk's states from sample-major to state-major. Data movement
+/// only, so the SIMD and the portable way give the same bits.
+#[inline(always)]
+fn transpose<const SIMD: bool>(from: &[[f64; 2 * LANES]], to: &mut [[f64; CHUNK]]) {
+    #[cfg(target_arch = "x86_64")]
+    let done = if SIMD {
+        // SAFETY: SIMD is true only in the kernels built for AVX2 or AVX-512 (which includes
+        // AVX2), and an `Isa` of those kinds exists only where detection found them.
+        unsafe { transpose_avx2(from, to) };
+        from.len() - from.len() % 4
+    } else {
+        0
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let done = 0;
+    for (k, z) in from.iter().enumerate().skip(done) {
+        for (s, &v) in z.iter().enumerate() {
+            to[s][k] = v;
+        }
+    }
+}
+
+/// The whole groups of 4 samples of [`transpose`], in 4 × 4 blocks in registers.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn transpose_avx2(from: &[[f64; 2 * LANES]], to: &mut [[f64; CHUNK]]) {
+    use std::arch::x86_64::*;
+    assert!(to.len() >= 2 * LANES && from.len() <= CHUNK);
+    for k in (0..from.len() - from.len() % 4).step_by(4) {
+        for s in (0..2 * LANES).step_by(4) {
+            // SAFETY: rows k..k+4 exist (k + 4 <= from.len()), each holds 2·LANES values and
+            // s + 4 <= 2·LANES; the stores go to to[s..s+4][k..k+4] with k + 4 <= CHUNK.
+            unsafe {
+                let r0 = _mm256_loadu_pd(from[k].as_ptr().add(s));
+                let r1 = _mm256_loadu_pd(from[k + 1].as_ptr().add(s));
+                let r2 = _mm256_loadu_pd(from[k + 2].as_ptr().add(s));
+                let r3 = _mm256_loadu_pd(from[k + 3].as_ptr().add(s));
+                let t0 = _mm256_unpacklo_pd(r0, r1);
+                let t1 = _mm256_unpackhi_pd(r0, r1);
+                let t2 = _mm256_unpacklo_pd(r2, r3);
+                let t3 = _mm256_unpackhi_pd(r2, r3);
+                _mm256_storeu_pd(
+                    to[s].as_mut_ptr().add(k),
+                    _mm256_permute2f128_pd(t0, t2, 0x20),
+                );
+                _mm256_storeu_pd(
+                    to[s + 1].as_mut_ptr().add(k),
+                    _mm256_permute2f128_pd(t1, t3, 0x20),
+                );
+                _mm256_storeu_pd(
+                    to[s + 2].as_mut_ptr().add(k),
+                    _mm256_permute2f128_pd(t0, t2, 0x31),
+                );
+                _mm256_storeu_pd(
+                    to[s + 3].as_mut_ptr().add(k),
+                    _mm256_permute2f128_pd(t1, t3, 0x31),
+                );
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A stable modal form of `blocks` random 2×2 blocks and `rows` output rows.
+    fn form(blocks: usize, rows: usize, seed: u64) -> ModalForm {
+        let v = crate::tests::noise(4 * blocks + 2 * blocks * (rows + 1) + 3 * rows, seed);
+        let mut it = v.into_iter();
+        let mut next = || it.next().unwrap_or(0.0);
+        let blocks: Vec<[f64; 4]> = (0..blocks)
+            .map(|_| {
+                let (r, th) = (0.9 + 0.09 * next().abs(), 0.5 * next());
+                [r * th.cos(), r * th.sin(), -r * th.sin(), r * th.cos()]
+            })
+            .collect();
+        let inputs = vec![blocks.iter().map(|_| [next(), next()]).collect()];
+        let rows: Vec<Vec<[f64; 2]>> = (0..rows)
+            .map(|_| blocks.iter().map(|_| [next(), next()]).collect())
+            .collect();
+        let e = vec![rows.iter().map(|_| [next(), next(), next()]).collect()];
+        ModalForm {
+            blocks,
+            inputs,
+            rows,
+            e,
+        }
+    }
+
+    #[test]
+    fn chunked_kernels_equal_the_per_sample_reference() {
+        // Fixed kernels (1–4 groups), the general one (5 groups; rows over two groups), every
+        // instruction set, blocks of every length around the chunk and the 4-sample transpose.
+        let cases: Vec<Vec<ModalForm>> = vec![
+            vec![form(6, 3, 1)],
+            vec![form(6, 3, 1), form(8, 3, 2), form(8, 4, 3)],
+            (0..5).map(|i| form(7, 2, 10 + i)).collect(),
+            vec![form(11, 3, 4), form(5, 2, 5)],
+        ];
+        let u = crate::tests::noise(500, 9);
+        let sizes = [1usize, 2, 3, 4, 5, 31, 32, 33, 64, 65, 100, 160];
+        for forms in &cases {
+            for isa in Isa::available() {
+                let bank = ModalBank::new(forms, isa);
+                let rows = bank.n_rows();
+                let mut reference = vec![0.0; rows * u.len()];
+                bank.per_sample(&mut bank.state(), &u, &mut reference);
+                let mut st = bank.state();
+                let (mut at, mut i) = (0, 0);
+                while at < u.len() {
+                    let n = sizes[i % sizes.len()].min(u.len() - at);
+                    let mut out = vec![0.0; rows * n];
+                    bank.process(&mut st, &[&u[at..at + n]], &mut out);
+                    for r in 0..rows {
+                        for k in 0..n {
+                            let (a, b) = (out[r * n + k], reference[r * u.len() + at + k]);
+                            assert_eq!(a.to_bits(), b.to_bits(), "{isa} row {r} sample {}", at + k);
+                        }
+                    }
+                    (at, i) = (at + n, i + 1);
+                }
             }
         }
     }
