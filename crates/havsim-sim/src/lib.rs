@@ -648,6 +648,8 @@ pub struct MultiPlan {
     sample_rate_hz: f64,
     accuracy: Vec<Accuracy>,
     warnings: Vec<String>,
+    /// With two models or more: the first ⌈n/2⌉ models and the rest as plans of their own.
+    halves: Option<Box<[Arc<MultiPlan>; 2]>>,
 }
 
 impl MultiPlan {
@@ -664,9 +666,9 @@ impl MultiPlan {
             return Err(SimError::NoSites);
         }
         let mut forms = Vec::new();
-        let mut outputs = Vec::new();
+        let mut outputs: Vec<Vec<Output>> = Vec::new();
         let mut accuracy = Vec::new();
-        let mut warnings = Vec::new();
+        let mut warnings: Vec<Vec<String>> = Vec::new();
         for (i, (model, sites)) in models.iter().enumerate() {
             let ss = state_space(model, sites)?;
             if ss.n_inputs() != models[0].0.inputs().len() {
@@ -680,17 +682,37 @@ impl MultiPlan {
             let form =
                 ModalForm::new(&plan).ok_or_else(|| SimError::NoModalForm(model.name.clone()))?;
             forms.push(form);
-            outputs.extend(sites.iter().map(|&site| Output { model: i, site }));
+            outputs.push(
+                sites
+                    .iter()
+                    .map(|&site| Output { model: i, site })
+                    .collect(),
+            );
             accuracy.push(plan.accuracy);
-            warnings.extend(warnings_for(&model.name, sample_rate_hz, &plan.accuracy));
+            warnings.push(warnings_for(&model.name, sample_rate_hz, &plan.accuracy));
         }
-        Ok(MultiPlan {
-            bank: ModalBank::new(&forms, isa),
-            outputs,
+        let part = |r: std::ops::Range<usize>, halves| MultiPlan {
+            bank: ModalBank::new(&forms[r.clone()], isa),
+            outputs: outputs[r.clone()].concat(),
             sample_rate_hz,
-            accuracy,
-            warnings,
-        })
+            accuracy: accuracy[r.clone()].to_vec(),
+            warnings: warnings[r].concat(),
+            halves,
+        };
+        let n = forms.len();
+        let halves = (n >= 2).then(|| {
+            let at = n - n / 2;
+            Box::new([Arc::new(part(0..at, None)), Arc::new(part(at..n, None))])
+        });
+        Ok(part(0..n, halves))
+    }
+
+    /// The models in two halves, the first ⌈n/2⌉ and the rest, each a plan of its own (for
+    /// running them on two cores); `None` with one model. Each model's rows are computed with
+    /// the same operations as in the whole plan, so they are bit for bit the same; outputs keep
+    /// the model indices of the whole plan.
+    pub fn halves(&self) -> Option<&[Arc<MultiPlan>; 2]> {
+        self.halves.as_deref()
     }
 
     /// The output rows in order: model 0's sites, then model 1's, …

@@ -266,3 +266,51 @@ fn models_with_other_inputs_are_not_fused_together() {
         "{err}"
     );
 }
+
+#[test]
+fn halves_give_the_rows_of_the_whole_plan_bit_for_bit() {
+    let models: Vec<Model> = ["bare", "air-bladder", "gel-filled"].map(model).into();
+    let sites: Vec<Vec<Site>> = models.iter().map(|m| m.sites()).collect();
+    let spec: Vec<(&Model, &[Site])> = models
+        .iter()
+        .zip(&sites)
+        .map(|(m, s)| (m, &s[..]))
+        .collect();
+    let u = noise(2000, 13);
+    for isa in Isa::available() {
+        let mut whole = Planner::with_isa(isa)
+            .multi_simulator(&spec, 10_000.0)
+            .unwrap();
+        let all = multi_out(&mut whole, &u);
+        let Some([a, b]) = whole.plan().halves() else {
+            panic!("three models have halves")
+        };
+        assert!(a.halves().is_none() && b.halves().is_none());
+        let (mut a, mut b) = (
+            MultiSimulator::from_plan(a.clone()),
+            MultiSimulator::from_plan(b.clone()),
+        );
+        // The first ⌈3/2⌉ = 2 models, then the third, with the whole plan's model indices.
+        assert_eq!(
+            a.outputs(),
+            &whole.outputs()[..sites[0].len() + sites[1].len()]
+        );
+        assert_eq!(b.outputs(), &whole.outputs()[a.outputs().len()..]);
+        let halves = [multi_out(&mut a, &u), multi_out(&mut b, &u)].concat();
+        assert_eq!(halves.len(), all.len());
+        assert!(
+            all.iter()
+                .zip(&halves)
+                .all(|(x, y)| x.to_bits() == y.to_bits()),
+            "{isa}"
+        );
+    }
+    let one = [(&models[0], &sites[0][..])];
+    assert!(
+        MultiSimulator::new(&one, 10_000.0)
+            .unwrap()
+            .plan()
+            .halves()
+            .is_none()
+    );
+}

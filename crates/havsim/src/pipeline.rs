@@ -113,7 +113,9 @@ enum Engine {
 
 impl Engine {
     /// Plans the engine for `rows`: fused when exact (from `plans` when given), else one
-    /// simulator per model; `None` when there is nothing to simulate.
+    /// simulator per model; `None` when there is nothing to simulate. With two models or more
+    /// the fused engine comes in two parts: the second, with the row it starts at, simulates
+    /// the last models.
     fn plan(
         models: &[Model],
         rows: &Rows,
@@ -121,12 +123,12 @@ impl Engine {
         integrator: Integrator,
         plans: Option<&Planner>,
         warnings: &mut Vec<String>,
-    ) -> Result<Option<Engine>, JobError> {
+    ) -> Result<Option<(Engine, Option<Second>)>, JobError> {
         if rows.rows.is_empty() {
             return Ok(None);
         }
         if integrator != Integrator::Exact {
-            return Engine::each(models, rows, fs, integrator, warnings).map(Some);
+            return Engine::each(models, rows, fs, integrator, warnings).map(|e| Some((e, None)));
         }
         let spec: Vec<(&Model, &[Site])> = rows
             .per_model
@@ -142,7 +144,17 @@ impl Engine {
                 for w in m.warnings() {
                     push_warning(w.clone(), warnings);
                 }
-                Ok(Some(Engine::Fused(m)))
+                // Two halves when there are two models or more: the pipeline runs the second
+                // on the sink's core (the same operations per model, so the same bits).
+                Ok(Some(match m.plan().halves() {
+                    Some([a, b]) => {
+                        let first = MultiSimulator::from_plan(a.clone());
+                        let rows = first.outputs().len();
+                        let second = MultiSimulator::from_plan(b.clone());
+                        (Engine::Fused(first), Some((Engine::Fused(second), rows)))
+                    }
+                    None => (Engine::Fused(m), None),
+                }))
             }
             // A user's model whose state matrix has no usable modal form: the same exact step,
             // dense; its accuracy was measured and passed like every plan's.
@@ -153,7 +165,8 @@ impl Engine {
                     ),
                     warnings,
                 );
-                Engine::each(models, rows, fs, Integrator::ExactDense, warnings).map(Some)
+                Engine::each(models, rows, fs, Integrator::ExactDense, warnings)
+                    .map(|e| Some((e, None)))
             }
             Err(e) => Err(e.into()),
         }
@@ -177,6 +190,14 @@ impl Engine {
         Ok(Engine::Each(sims))
     }
 
+    /// Rows this engine writes.
+    fn rows(&self) -> usize {
+        match self {
+            Engine::Fused(m) => m.outputs().len(),
+            Engine::Each(sims) => sims.iter().map(|(_, rows)| rows).sum(),
+        }
+    }
+
     /// `Err` once a simulator failed (Dopri5 on an interval).
     fn status(&self) -> Result<(), havsim_sim::SimError> {
         match self {
@@ -197,6 +218,17 @@ impl Engine {
                 }
             }
         }
+    }
+}
+
+/// The second part of an engine and the first row it writes.
+type Second = (Engine, usize);
+
+/// Runs the second part of an engine on block `b` (whose drive axis is read).
+fn simulate_second(second: &mut Option<Second>, b: &mut Block) {
+    if let Some((engine, first_row)) = second {
+        let n = b.n;
+        engine.process(&b.u[..n], &mut b.y[*first_row * n..b.rows * n]);
     }
 }
 
@@ -244,6 +276,8 @@ pub(crate) trait Sink {
 struct Producer<'a> {
     source: &'a mut dyn SignalSource,
     engine: Option<Engine>,
+    /// The engine's second part, run after the first (serial) or on the sink's thread.
+    second: Option<Second>,
     frames: Vec<f64>,
     ch: usize,
     drive: usize,
@@ -290,7 +324,8 @@ impl Producer<'_> {
         };
         b.n = n;
         if let Some(engine) = &mut self.engine {
-            engine.process(&b.u[..n], &mut b.y[..b.rows * n]);
+            let rows = engine.rows();
+            engine.process(&b.u[..n], &mut b.y[..rows * n]);
         }
         Ok(true)
     }
@@ -362,14 +397,17 @@ impl<'a> Pipeline<'a> {
         let info = source.info().clone();
         let (fs, ch) = (info.sample_rate_hz, info.channels());
         let rows = Rows::new(models, setup.sites, &mut warnings)?;
-        let engine = Engine::plan(
+        let (engine, second) = match Engine::plan(
             models,
             &rows,
             fs,
             setup.integrator,
             setup.plans,
             &mut warnings,
-        )?;
+        )? {
+            Some((first, second)) => (Some(first), second),
+            None => (None, None),
+        };
         let other_axes: Vec<usize> = info
             .axes
             .map(|a| {
@@ -390,6 +428,7 @@ impl<'a> Pipeline<'a> {
             start: frames[..ch].to_vec(),
             source,
             engine,
+            second,
             frames,
             ch,
             drive: info.drive_channel,
@@ -428,25 +467,30 @@ impl<'a> Pipeline<'a> {
     pub fn run_serial(&mut self, sink: &mut impl Sink) -> Result<(), JobError> {
         let mut b = self.new_block();
         while self.producer.fill(&mut b)? {
+            simulate_second(&mut self.producer.second, &mut b);
             sink.take(&b)?;
         }
         Ok(())
     }
 
     /// Streams the whole signal into `sink` in two stages on two cores: reading and simulating
-    /// block k+1 while the sink takes block k. Blocks circulate between the stages, so nothing
+    /// (the engine's first part) block k+1 while the engine's second part and the sink take
+    /// block k. Blocks circulate between the stages, so nothing
     /// is allocated per block. Returns the sink.
     pub fn run_parallel<S: Sink + Send>(&mut self, mut sink: S) -> Result<S, JobError> {
         let blocks: Vec<Block> = (0..3).map(|_| self.new_block()).collect();
         let producer = &mut self.producer;
-        std::thread::scope(|scope| -> Result<S, JobError> {
+        let mut second = producer.second.take();
+        let run = std::thread::scope(|scope| -> Result<S, JobError> {
             let (full_tx, full_rx) = std::sync::mpsc::sync_channel::<Block>(2);
             let (empty_tx, empty_rx) = std::sync::mpsc::sync_channel::<Block>(3);
             for b in blocks {
                 let _ = empty_tx.send(b);
             }
+            let second = &mut second;
             let taking = scope.spawn(move || -> Result<S, JobError> {
-                for b in full_rx {
+                for mut b in full_rx {
+                    simulate_second(second, &mut b);
                     sink.take(&b)?;
                     if empty_tx.send(b).is_err() {
                         break;
@@ -474,7 +518,9 @@ impl<'a> Pipeline<'a> {
                 .join()
                 .map_err(|_| JobError::ThreadFailed("metering"))??;
             result.map(|_| sink)
-        })
+        });
+        self.producer.second = second;
+        run
     }
 
     /// Ends the run: the source's report (its warnings added), and `Err` if a simulator failed.
@@ -484,6 +530,9 @@ impl<'a> Pipeline<'a> {
             push_warning(w.to_string(), &mut self.warnings);
         }
         if let Some(engine) = &self.producer.engine {
+            engine.status()?;
+        }
+        if let Some((engine, _)) = &self.producer.second {
             engine.status()?;
         }
         Ok(report)
