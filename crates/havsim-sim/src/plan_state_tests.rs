@@ -15,17 +15,18 @@ fn multi_out(sim: &mut MultiSimulator, u: &[f64]) -> Vec<f64> {
     out
 }
 
+/// Every model with all its sites.
+fn spec_of<'a>(models: &'a [Model], sites: &'a [Vec<Site>]) -> Vec<(&'a Model, &'a [Site])> {
+    models.iter().zip(sites).map(|(m, s)| (m, &s[..])).collect()
+}
+
 #[test]
 fn every_isa_gives_the_same_bits() {
     // The kernels are the same fused multiply-adds in every build (f64::mul_add is exactly
     // rounded in software too), so scalar, AVX2 and AVX-512 agree bit for bit.
     let models: Vec<Model> = ["bare", "air-bladder", "gel-filled"].map(model).into();
     let sites: Vec<Vec<Site>> = models.iter().map(|m| m.sites()).collect();
-    let spec: Vec<(&Model, &[Site])> = models
-        .iter()
-        .zip(&sites)
-        .map(|(m, s)| (m, &s[..]))
-        .collect();
+    let spec = spec_of(&models, &sites);
     let u = noise(3000, 7);
     let isas = Isa::available();
     assert!(isas.contains(&Isa::scalar()));
@@ -271,11 +272,7 @@ fn models_with_other_inputs_are_not_fused_together() {
 fn halves_give_the_rows_of_the_whole_plan_bit_for_bit() {
     let models: Vec<Model> = ["bare", "air-bladder", "gel-filled"].map(model).into();
     let sites: Vec<Vec<Site>> = models.iter().map(|m| m.sites()).collect();
-    let spec: Vec<(&Model, &[Site])> = models
-        .iter()
-        .zip(&sites)
-        .map(|(m, s)| (m, &s[..]))
-        .collect();
+    let spec = spec_of(&models, &sites);
     let u = noise(2000, 13);
     for isa in Isa::available() {
         let mut whole = Planner::with_isa(isa)
