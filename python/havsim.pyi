@@ -82,6 +82,7 @@ def replay(
     bands: bool = False,
     axis_factor: float = 1.0,
     model: _ModelArg = None,
+    model_set: Union[str, os.PathLike[str], None] = None,
 ) -> dict[str, Any]:
     """Replays handle acceleration through the model, bare and gloved.
 
@@ -90,6 +91,8 @@ def replay(
     crest_factor, transmissibility, change_vs_bare_pct, a8), `note`.
     `x`: (n,) the z_h axis, or (n, 3) the axes x, y, z (z drives the model).
     `gloves`: None = bare and every built-in glove.
+    `model_set`: "tri-axial" or a model-set file: x of shape (n, 3) drives each axis through
+    its own model; returns `havsim replay --model-set --format json` (per site a_w_xyz, a_hv).
     """
 
 def simulate(

@@ -13,7 +13,7 @@ use std::ffi::CString;
 use std::path::PathBuf;
 
 use havsim::exposure::{ToolSpec, daily_exposure};
-use havsim::model::{Model as HandArm, ModelFile, Site};
+use havsim::model::{Axis, Model as HandArm, ModelFile, ModelSet, Site};
 use havsim::replay::{ReplayOptions, ReplayResult};
 use havsim::report::Format;
 use havsim::signal::SignalSource;
@@ -240,9 +240,12 @@ fn weighted_rms(
 /// `settle`: seconds left out at the start. `daily_hours`: adds the A(8) at every site.
 /// `bands`: adds one-third-octave bands. `axis_factor`: ISO 5349-2 factor (1.0–1.7) for a
 /// single axis. `model`: a `Model` or a model file's path (the CLI's `--model`).
+/// `model_set`: `"tri-axial"` or a model-set file (the CLI's `--model-set`): x of shape (n, 3)
+/// drives each axis through its own model; returns `replay --model-set --format json`.
 #[pyfunction]
 #[pyo3(signature = (x, fs, gloves = None, sites = None, units = "m/s2", settle = 0.0, *,
-                    daily_hours = None, bands = false, axis_factor = 1.0, model = None))]
+                    daily_hours = None, bands = false, axis_factor = 1.0, model = None,
+                    model_set = None))]
 #[allow(clippy::too_many_arguments)] // the CLI's options, as keyword arguments
 fn replay(
     py: Python<'_>,
@@ -256,6 +259,7 @@ fn replay(
     bands: bool,
     axis_factor: f64,
     model: Option<&Bound<'_, PyAny>>,
+    model_set: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Py<PyAny>> {
     if let Some(h) = daily_hours
         && !(h.is_finite() && h > 0.0 && h <= 24.0)
@@ -263,6 +267,58 @@ fn replay(
         return Err(HavsimError::new_err(format!(
             "daily_hours must be more than 0 and at most 24 h, not {h}"
         )));
+    }
+    let read = ArrayOptions {
+        fs,
+        units,
+        axis_factor,
+    };
+    if let Some(set) = model_set {
+        if model.is_some() || bands {
+            return Err(HavsimError::new_err(
+                "model_set= drives each axis through the set's own model: give it without model= and bands=",
+            ));
+        }
+        let set = ModelSet::resolve(&glove_spec(set)?).map_err(job_err)?;
+        let mut gloves = glove_specs(gloves)?;
+        if gloves.is_empty() {
+            gloves = havsim::model::default_gloves()
+                .into_iter()
+                .map(String::from)
+                .collect();
+        }
+        let sites = match sites {
+            None => set.sites(),
+            Some(_) => site_list(
+                sites,
+                &models_from(set.model(Axis::Z), &[]).map_err(job_err)?,
+            )?,
+        };
+        let opts = ReplayOptions {
+            sites,
+            settle_s: settle,
+            daily_hours,
+            ..ReplayOptions::default()
+        };
+        // One source per axis, made while attached; each axis's replay takes one.
+        let sources: Vec<ArraySource> = (0..3)
+            .map(|_| ArraySource::new(x, &read))
+            .collect::<PyResult<_>>()?;
+        let sources = std::sync::Mutex::new(sources);
+        let open = || -> Result<Box<dyn SignalSource>, JobError> {
+            let mut s = sources
+                .lock()
+                .map_err(|_| JobError::ThreadFailed("tri-axial replay"))?;
+            s.pop()
+                .map(|a| Box::new(a) as Box<dyn SignalSource>)
+                .ok_or(JobError::ThreadFailed("tri-axial replay"))
+        };
+        let r = py
+            .detach(|| havsim::triaxial::replay_triaxial(&open, &set, &gloves, &opts))
+            .map_err(job_error)?;
+        warn_all(py, &r.signal.warnings)?;
+        let json = havsim::report::triaxial::render(&r, Format::Json).map_err(report_err)?;
+        return json_to_py(py, &json);
     }
     let models = models_from(&model_file(model)?, &glove_specs(gloves)?).map_err(job_err)?;
     let opts = ReplayOptions {
@@ -273,11 +329,6 @@ fn replay(
         daily_hours,
         parallel: true,
         plans: None,
-    };
-    let read = ArrayOptions {
-        fs,
-        units,
-        axis_factor,
     };
     let r = run_replay(py, x, &read, &models, &opts)?;
     let json = havsim::report::replay::render(&r, Format::Json).map_err(report_err)?;

@@ -171,3 +171,11 @@ def test_the_type_stubs_have_the_modules_signatures():
         assert [a.arg for a in node.args.args] == positional, name
         assert [a.arg for a in node.args.kwonlyargs] == keyword, name
         assert getattr(havsim, name).__doc__, name
+
+
+def test_tri_axial_replay_needs_three_axes():
+    x = np.sin(np.arange(30_000) * 0.05)
+    with pytest.raises(havsim.HavsimError, match="three acceleration axes"):
+        havsim.replay(x, 10_000.0, model_set="tri-axial")
+    with pytest.raises(havsim.HavsimError, match="without model="):
+        havsim.replay(np.column_stack([x, x, x]), 10_000.0, model_set="tri-axial", bands=True)

@@ -53,6 +53,20 @@ def test_replay_three_axes_equals_the_cli(tmp_path, cli_json):
     assert got["signal"]["notes"] == want["signal"]["notes"]
 
 
+def test_tri_axial_replay_equals_the_cli(tmp_path, cli_json):
+    rng = np.random.default_rng(11)
+    x = np.column_stack([multisine(FS, 2.5, TONES[:2]), rng.normal(0, 2, int(2.5 * FS)),
+                         multisine(FS, 2.5, TONES[2:])])
+    csv = write_csv(tmp_path / "xyz.csv", x, ["x", "y", "z"])
+    want = cli_json("replay", csv, "--fs", FS, "--model-set", "tri-axial", "--settle", 0.5,
+                    "--daily-hours", 2)
+    got = havsim.replay(x, FS, model_set="tri-axial", settle=0.5, daily_hours=2)
+    assert got["results"] == want["results"]
+    assert got["axis_models"] == ["dong2013-xh", "dong-topology-yh-fit", "bent-arm"]
+    for row in got["results"]:
+        assert row["a_hv"] == pytest.approx(np.sqrt(np.sum(np.square(row["a_w_xyz"]))), rel=1e-12)
+
+
 def test_float_wav_samples_give_the_cli_numbers(tmp_path, cli_json):
     # what the CLI reads from a float WAV is float32; the package is given the same values
     x = multisine(FS, 2.0, TONES).astype(np.float32)
