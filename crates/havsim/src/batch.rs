@@ -202,6 +202,12 @@ pub fn run_batch(
     jobs: Option<usize>,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<BatchResult, JobError> {
+    let pool = pool(jobs, scenario.tools.len() * models.len())?;
+    Ok(pool.install(|| run_on_current_pool(scenario, models, progress)))
+}
+
+/// A pool of `jobs` worker threads (`None`: one per core), never more than `runs`.
+pub(crate) fn pool(jobs: Option<usize>, runs: usize) -> Result<rayon::ThreadPool, JobError> {
     if let Some(j) = jobs
         && !(1..=MAX_JOBS).contains(&j)
     {
@@ -210,15 +216,12 @@ pub fn run_batch(
             max: MAX_JOBS,
         });
     }
-    // no more threads than runs
-    let jobs = jobs.map(|j| j.min((scenario.tools.len() * models.len()).max(1)));
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs.unwrap_or(0))
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.map_or(0, |j| j.min(runs.max(1))))
         .build()
         .map_err(|e| JobError::ThreadPool {
             reason: e.to_string(),
-        })?;
-    Ok(pool.install(|| run_on_current_pool(scenario, models, progress)))
+        })
 }
 
 fn run_on_current_pool(
@@ -226,13 +229,40 @@ fn run_on_current_pool(
     models: &[Model],
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> BatchResult {
-    let tasks: Vec<(usize, usize)> = (0..scenario.tools.len())
-        .flat_map(|t| (0..models.len()).map(move |m| (t, m)))
+    let tasks = all_runs(scenario, models);
+    let outcomes = run_tasks(scenario, models, &tasks, progress)
+        .into_iter()
+        .map(|r| r.map_err(|e| e.to_string()))
         .collect();
+    finish(
+        scenario,
+        models,
+        &tasks,
+        outcomes,
+        input_files(scenario, models),
+    )
+}
+
+/// Every run of a batch: (tool, model) indices, tool by tool, models in order. A run is one
+/// replay of one tool's signal through one model; the shards of a sharded batch split this list.
+pub fn all_runs(scenario: &Scenario, models: &[Model]) -> Vec<(usize, usize)> {
+    (0..scenario.tools.len())
+        .flat_map(|t| (0..models.len()).map(move |m| (t, m)))
+        .collect()
+}
+
+/// Runs `tasks` ((tool, model) indices) in parallel on the current pool, one replay each,
+/// sharing one planner; the outcomes are in the order of `tasks`.
+pub(crate) fn run_tasks(
+    scenario: &Scenario,
+    models: &[Model],
+    tasks: &[(usize, usize)],
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Vec<Result<ReplayResult, JobError>> {
     let done = std::sync::atomic::AtomicUsize::new(0);
     let plans = std::sync::Arc::new(havsim_sim::Planner::new());
     let total = tasks.len();
-    let outcomes: Vec<Result<ReplayResult, JobError>> = tasks
+    tasks
         .par_iter()
         .map(|&(t, m)| {
             let tool = &scenario.tools[t];
@@ -264,16 +294,30 @@ fn run_on_current_pool(
             );
             r
         })
-        .collect();
-    let mut r = assemble(scenario, models, &tasks, outcomes);
+        .collect()
+}
+
+/// The batch's result from the outcome of every run (`tasks`, in [`all_runs`] order; a failed
+/// run as its error's text) and the hashed input files.
+pub(crate) fn finish(
+    scenario: &Scenario,
+    models: &[Model],
+    tasks: &[(usize, usize)],
+    outcomes: Vec<Result<ReplayResult, String>>,
+    inputs: Vec<crate::provenance::InputFile>,
+) -> BatchResult {
+    let mut r = assemble(scenario, models, tasks, outcomes);
     r.exposure = crate::exposure::batch_exposure(scenario, &r).ok();
     r.report = scenario.report.clone();
-    r.inputs = input_files(scenario, models);
+    r.inputs = inputs;
     r
 }
 
 /// The scenario file, each tool's signal file and the model and glove files, hashed.
-fn input_files(scenario: &Scenario, models: &[Model]) -> Vec<crate::provenance::InputFile> {
+pub(crate) fn input_files(
+    scenario: &Scenario,
+    models: &[Model],
+) -> Vec<crate::provenance::InputFile> {
     use crate::provenance::InputFile;
     let mut v = Vec::new();
     if scenario.file.is_file() {
@@ -292,7 +336,7 @@ fn assemble(
     scenario: &Scenario,
     models: &[Model],
     tasks: &[(usize, usize)],
-    outcomes: Vec<Result<ReplayResult, JobError>>,
+    outcomes: Vec<Result<ReplayResult, String>>,
 ) -> BatchResult {
     let mut failures = Vec::new();
     let mut tools = Vec::new();
@@ -305,7 +349,7 @@ fn assemble(
             }
             match out {
                 Ok(r) => replays.push((*m, r.clone())),
-                Err(e) => errors.push((*m, e.to_string())),
+                Err(e) => errors.push((*m, e.clone())),
             }
         }
         if replays.is_empty() {

@@ -56,6 +56,9 @@ pub enum JobError {
     /// An ISO computation refused its input (e.g. a zero duration).
     #[error(transparent)]
     Iso(#[from] havsim_iso::IsoError),
+    /// A shard or a merge of shards was refused.
+    #[error(transparent)]
+    Shard(#[from] crate::shard::ShardError),
     /// A scenario file is bad.
     #[error("{file}{}: {message}", line.map(|l| format!(":{l}")).unwrap_or_default())]
     Scenario {

@@ -5,7 +5,7 @@
 use std::fmt;
 
 use havsim_model::{Model, Site};
-use serde::{Serialize, Serializer};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 /// Whose hand a result is about.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
@@ -112,6 +112,53 @@ macro_rules! as_text {
 }
 as_text!(Subject, Place, A8From);
 
+/// Back from the printed text (a batch's partial results are read so): each parse is the inverse
+/// of `as_str`.
+impl std::str::FromStr for Subject {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Subject, String> {
+        Ok(match s {
+            "bare" => Subject::Bare,
+            "-" => Subject::NoModel,
+            "" => return Err("an empty glove name".into()),
+            name => Subject::Glove(name.to_string()),
+        })
+    }
+}
+
+impl std::str::FromStr for Place {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Place, String> {
+        match s {
+            "handle" => Ok(Place::Handle),
+            site => site.parse().map(Place::Site).map_err(|e| format!("{e}")),
+        }
+    }
+}
+
+impl std::str::FromStr for A8From {
+    type Err = String;
+    fn from_str(s: &str) -> Result<A8From, String> {
+        match s {
+            "a_hv" => Ok(A8From::Ahv),
+            "a_w" => Ok(A8From::Aw),
+            other => Err(format!("'{other}' is neither a_hv nor a_w")),
+        }
+    }
+}
+
+macro_rules! from_text {
+    ($($t:ty),*) => {$(
+        impl<'de> Deserialize<'de> for $t {
+            fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                let s = String::deserialize(d)?;
+                s.parse().map_err(serde::de::Error::custom)
+            }
+        }
+    )*};
+}
+from_text!(Subject, Place, A8From);
+
 /// The sites a job evaluates when the user names none: the model file's `default_sites`
 /// (fingers, palm and forearm for the built-in model). `None` is the built-in model.
 pub fn default_sites(model: Option<&Model>) -> Vec<Site> {
@@ -150,6 +197,21 @@ mod tests {
         for (v, want) in cases {
             assert_eq!(v.unwrap(), toml::Value::String(want.into()));
         }
+        // and parse back to themselves
+        for s in [
+            Subject::Bare,
+            Subject::NoModel,
+            Subject::Glove("gel-filled".into()),
+        ] {
+            assert_eq!(s.as_str().parse::<Subject>(), Ok(s));
+        }
+        for p in [Place::Handle, Place::Site(Site::GLOVE_PALM)] {
+            assert_eq!(p.as_str().parse::<Place>(), Ok(p));
+        }
+        for a in [A8From::Ahv, A8From::Aw] {
+            assert_eq!(a.as_str().parse::<A8From>(), Ok(a));
+        }
+        assert!("".parse::<Subject>().is_err() && "x".parse::<A8From>().is_err());
         assert_eq!(Place::Site(Site::PALM).to_string(), "palm");
         let models = crate::models::load_models(None, &[]).unwrap();
         let subjects: Vec<Subject> = models.iter().map(Subject::of).collect();

@@ -15,6 +15,7 @@
 //! - [`glove_test`]: the virtual ISO 10819-style glove test.
 //! - [`simulate`]: site acceleration time series.
 //! - [`scenario`], [`batch`]: a working day of tools × gloves, in parallel.
+//! - [`shard`]: a batch split into balanced shards (cluster jobs) and their partials merged.
 //! - [`provenance`]: input files with their SHA-256 (the `sha2` crate, RustCrypto).
 //! - [`report`]: every result as tables, CSV, JSON, Markdown and SVG plots; the files a batch
 //!   writes.
@@ -34,6 +35,7 @@ pub mod replay;
 pub mod report;
 pub mod response;
 pub mod scenario;
+pub mod shard;
 pub mod simulate;
 
 pub use error::{Hint, JobError};

@@ -12,7 +12,7 @@ use havsim_iso::weightings::W_H;
 use havsim_model::{Model, Site};
 use havsim_signal::{SignalInfo, SignalReport, SignalSource};
 use havsim_sim::Integrator;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::JobError;
 use crate::identity::{A8From, Place, Subject, change_vs_bare_pct, default_sites};
@@ -57,7 +57,7 @@ impl Default for ReplayOptions {
 }
 
 /// One axis of the handle signal with its W_h-weighted r.m.s.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AxisValue {
     /// Channel name.
     pub channel: String,
@@ -66,7 +66,7 @@ pub struct AxisValue {
 }
 
 /// What the signal was, and the handle's vibration total value.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SignalSummary {
     /// File path or synthetic profile description.
     pub source: String,
@@ -104,7 +104,7 @@ pub struct SignalSummary {
 }
 
 /// One-third-octave band value at a site.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BandValue {
     /// Nominal centre frequency, Hz.
     pub nominal_hz: f64,
@@ -115,7 +115,7 @@ pub struct BandValue {
 }
 
 /// The metrics at one site for one glove.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SiteResult {
     /// The bare hand or the glove (`bare` or the glove's name).
     pub glove: Subject,
@@ -140,12 +140,12 @@ pub struct SiteResult {
     /// axis factor: the compliance value), `a_w` at a body site (its single z_h axis).
     pub a8_from: A8From,
     /// One-third-octave bands 6.3–1250 Hz, when asked for.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub bands: Vec<BandValue>,
 }
 
 /// Everything a replay reports.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ReplayResult {
     /// The signal.
     pub signal: SignalSummary,

@@ -1,0 +1,802 @@
+//! Sharded batches: the runs of a batch split into N deterministic slices balanced by estimated
+//! work, each slice's results written as a partial result set, and the partials merged back into
+//! exactly the batch an unsharded run gives.
+//!
+//! A run is one replay of one tool's signal through one model (bare or a glove): the unit a batch
+//! schedules ([`crate::batch::all_runs`]). Each run is independent (plans are keyed by content,
+//! so a shard plans what it needs and gets the same bits), so any split gives the same numbers.
+//!
+//! The partial (`partial.toml`) holds every run's full result, the failed runs' errors, the
+//! scenario text, the hashed inputs and a scenario hash over all of them. It is TOML, not JSON,
+//! because TOML writes `nan` and `inf` (JSON cannot: a silent handle's NaN ratios would be lost)
+//! and f64 in shortest round-trip form, so every number reads back bit for bit.
+
+use std::path::{Path, PathBuf};
+
+use havsim_model::Model;
+use serde::{Deserialize, Serialize};
+
+use crate::JobError;
+use crate::batch::{BatchResult, all_runs, finish, input_files, run_tasks};
+use crate::provenance::{InputFile, sha256_bytes};
+use crate::replay::ReplayResult;
+use crate::scenario::{Scenario, ToolSource};
+
+/// The version of havsim that writes and reads partials; a merge refuses any other.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// The partial's file name inside a shard's output folder.
+pub const PARTIAL_FILE: &str = "partial.toml";
+
+/// Layout of `partial.toml`; bumped when it changes.
+const FORMAT: u32 = 1;
+
+/// Why a shard or a merge was refused.
+#[derive(Debug, thiserror::Error)]
+pub enum ShardError {
+    /// `K/N` is not two numbers with 0 ≤ K < N.
+    #[error(
+        "shard '{given}': {why}; give K/N with 0 <= K < N (K counts from 0, as SLURM_ARRAY_TASK_ID with --array=0-(N-1) and JOB_COMPLETION_INDEX do)"
+    )]
+    Spec {
+        /// What was given.
+        given: String,
+        /// What is wrong with it.
+        why: String,
+    },
+    /// A partial cannot be read or is not one.
+    #[error("{path}: {why}")]
+    Partial {
+        /// The partial's file.
+        path: String,
+        /// What is wrong.
+        why: String,
+    },
+    /// Partials written by another havsim than this one.
+    #[error(
+        "{path} was written by havsim {found}, this is havsim {ours}: run the shards and the merge with one havsim version"
+    )]
+    Version {
+        /// The partial's folder.
+        path: String,
+        /// The version that wrote it.
+        found: String,
+        /// This havsim's version.
+        ours: String,
+    },
+    /// Partials of different scenarios (or of one scenario whose inputs changed).
+    #[error(
+        "{first} and {other} are partials of different scenarios or inputs (scenario hash {first_hash:.12}… against {other_hash:.12}…): merge the shards of one batch, re-running any whose scenario, signal, model or glove files changed"
+    )]
+    Mismatch {
+        /// The first partial's folder.
+        first: String,
+        /// Its scenario hash.
+        first_hash: String,
+        /// The partial that differs.
+        other: String,
+        /// Its scenario hash.
+        other_hash: String,
+    },
+    /// Partials cut into different numbers of shards.
+    #[error(
+        "{first} is shard {k1}/{n1} but {other} is shard {k2}/{n2}: merge the shards of one split"
+    )]
+    Split {
+        /// The first partial's folder.
+        first: String,
+        /// Its shard.
+        k1: usize,
+        /// Its number of shards.
+        n1: usize,
+        /// The partial that differs.
+        other: String,
+        /// Its shard.
+        k2: usize,
+        /// Its number of shards.
+        n2: usize,
+    },
+    /// One shard given twice.
+    #[error("shard {k}/{n} is given twice ({first} and {second}): give each shard's folder once")]
+    Duplicate {
+        /// The shard.
+        k: usize,
+        /// The number of shards.
+        n: usize,
+        /// Its first folder.
+        first: String,
+        /// Its second folder.
+        second: String,
+    },
+    /// Shards not given.
+    #[error("shard{} {} of {n} missing: give every shard's folder (K = 0 to {})", if missing.len() > 1 { "s" } else { "" }, list(missing), n - 1)]
+    Missing {
+        /// The missing shards.
+        missing: Vec<usize>,
+        /// The number of shards.
+        n: usize,
+    },
+    /// A model or glove file differs from the one the shards ran.
+    #[error(
+        "{path} changed since the shards ran (SHA-256 {now:.12}… now, {then:.12}… then): restore it or re-run the shards"
+    )]
+    Changed {
+        /// The file.
+        path: String,
+        /// Its hash now.
+        now: String,
+        /// Its hash in the partials.
+        then: String,
+    },
+}
+
+fn list(v: &[usize]) -> String {
+    v.iter()
+        .map(|k| k.to_string())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// One of N slices: K counts from 0.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ShardId {
+    /// This slice, 0 ≤ k < n.
+    pub k: usize,
+    /// The number of slices.
+    pub n: usize,
+}
+
+impl std::str::FromStr for ShardId {
+    type Err = ShardError;
+    fn from_str(s: &str) -> Result<ShardId, ShardError> {
+        let err = |why: &str| ShardError::Spec {
+            given: havsim_signal::excerpt_chars(s, 40),
+            why: why.to_string(),
+        };
+        let (k, n) = s.split_once('/').ok_or_else(|| err("no '/'"))?;
+        let k: usize = k
+            .trim()
+            .parse()
+            .map_err(|_| err("K is not a whole number"))?;
+        let n: usize = n
+            .trim()
+            .parse()
+            .map_err(|_| err("N is not a whole number"))?;
+        if n == 0 {
+            return Err(err("N = 0 shards"));
+        }
+        if k >= n {
+            return Err(err(&format!("K = {k} is not below N = {n}")));
+        }
+        Ok(ShardId { k, n })
+    }
+}
+
+impl std::fmt::Display for ShardId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.k, self.n)
+    }
+}
+
+/// Frames a tool's signal has, estimated without reading it: a synthetic profile's exact count,
+/// a file's count from its header, else its size over 16 bytes (a CSV row of two numbers); 1 when
+/// it cannot be opened (its runs fail at once).
+fn estimated_frames(source: &ToolSource) -> u64 {
+    match source {
+        ToolSource::Synth { params, .. } => params.frames(),
+        ToolSource::File { path, read } => havsim_signal::open(path, read)
+            .ok()
+            .and_then(|s| s.info().frames)
+            .or_else(|| std::fs::metadata(path).ok().map(|m| m.len() / 16))
+            .unwrap_or(1),
+    }
+    .max(1)
+}
+
+/// The runs of shard `k` of `n` ((tool, model) indices in run order), for every k: the
+/// longest-processing-time-first greedy on estimated work (frames × model states), each run onto
+/// the least loaded slice, ties broken by run order and then by the lower slice.
+pub fn plan(scenario: &Scenario, models: &[Model], n: usize) -> Vec<Vec<(usize, usize)>> {
+    let frames: Vec<u64> = scenario
+        .tools
+        .iter()
+        .map(|t| estimated_frames(&t.source))
+        .collect();
+    let runs = all_runs(scenario, models);
+    let work: Vec<u128> = runs
+        .iter()
+        .map(|&(t, m)| frames[t] as u128 * (2 * models[m].dof()) as u128)
+        .collect();
+    let mut order: Vec<usize> = (0..runs.len()).collect();
+    order.sort_by(|&a, &b| work[b].cmp(&work[a]).then(a.cmp(&b)));
+    let n = n.max(1);
+    let mut load = vec![0u128; n];
+    let mut bins: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for i in order {
+        let (bin, _) = load
+            .iter()
+            .enumerate()
+            .min_by_key(|&(b, l)| (*l, b))
+            .unwrap_or((0, &0));
+        load[bin] += work[i];
+        bins[bin].push(i);
+    }
+    bins.into_iter()
+        .map(|mut b| {
+            b.sort_unstable();
+            b.into_iter().map(|i| runs[i]).collect()
+        })
+        .collect()
+}
+
+/// One input file as a partial records it.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+struct Input {
+    role: String,
+    path: String,
+    #[serde(default)]
+    sha256: Option<String>,
+    #[serde(default)]
+    error: Option<String>,
+}
+
+impl Input {
+    fn of(f: &InputFile) -> Input {
+        Input {
+            role: f.role.clone(),
+            path: f.path.clone(),
+            sha256: f.sha256.clone().ok(),
+            error: f.sha256.clone().err(),
+        }
+    }
+
+    fn file(&self) -> InputFile {
+        InputFile {
+            role: self.role.clone(),
+            path: self.path.clone(),
+            sha256: match (&self.sha256, &self.error) {
+                (Some(h), _) => Ok(h.clone()),
+                (None, e) => Err(e.clone().unwrap_or_default()),
+            },
+        }
+    }
+}
+
+/// What identifies a batch: the scenario as run and its inputs. Equal in every shard of it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct Header {
+    format: u32,
+    havsim_version: String,
+    /// SHA-256 over everything below (see [`scenario_hash`]).
+    scenario_hash: String,
+    shard: ShardId,
+    /// The scenario file as given to the shard.
+    scenario_file: String,
+    /// Its text.
+    scenario_text: String,
+    /// The model file the batch ran (the scenario's or an override).
+    #[serde(default)]
+    model: Option<String>,
+    /// The integrator the batch ran.
+    integrator: String,
+    /// Tool names and model names, in run order.
+    tools: Vec<String>,
+    gloves: Vec<String>,
+    /// Every run of the batch (all shards).
+    runs_total: usize,
+    inputs: Vec<Input>,
+}
+
+/// One run's outcome.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct Run {
+    tool: usize,
+    model: usize,
+    /// The unit the signal was read in (`m/s2`, `g`, `mm/s2`), which the result's text omits.
+    #[serde(default)]
+    units: Option<String>,
+    /// Why the run failed.
+    #[serde(default)]
+    error: Option<String>,
+    #[serde(default)]
+    result: Option<ReplayResult>,
+}
+
+/// A shard's partial result set, as `partial.toml` holds it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Partial {
+    #[serde(flatten)]
+    header: Header,
+    runs: Vec<Run>,
+}
+
+fn units_key(u: havsim_signal::Units) -> &'static str {
+    use havsim_signal::Units::*;
+    match u {
+        MetresPerSecondSquared => "m/s2",
+        StandardGravity => "g",
+        MillimetresPerSecondSquared => "mm/s2",
+    }
+}
+
+/// SHA-256 over the scenario as run: its file name and text, the model and integrator it ran with,
+/// and every input file's role, path and SHA-256.
+fn scenario_hash(h: &Header) -> String {
+    let mut text = format!(
+        "havsim partial {}\nscenario {}\nmodel {:?}\nintegrator {}\n",
+        h.format, h.scenario_file, h.model, h.integrator
+    );
+    for i in &h.inputs {
+        text.push_str(&format!(
+            "input {}\t{}\t{:?}\t{:?}\n",
+            i.role, i.path, i.sha256, i.error
+        ));
+    }
+    text.push_str(&format!("text {}\n", h.scenario_text.len()));
+    text.push_str(&h.scenario_text);
+    sha256_bytes(text.as_bytes())
+}
+
+/// Reads the scenario's file as it was given, for the partial (a scenario parsed from text in
+/// memory has none: its text is then empty).
+fn scenario_text(s: &Scenario) -> String {
+    std::fs::read_to_string(&s.file).unwrap_or_default()
+}
+
+impl Partial {
+    /// Runs shard `shard` of `scenario` with `models` on `jobs` worker threads (`None`: one per
+    /// core); `progress` is called per finished run with (done, runs in this shard).
+    pub fn run(
+        scenario: &Scenario,
+        models: &[Model],
+        shard: ShardId,
+        jobs: Option<usize>,
+        progress: &(dyn Fn(usize, usize) + Sync),
+    ) -> Result<Partial, JobError> {
+        let tasks = plan(scenario, models, shard.n)
+            .into_iter()
+            .nth(shard.k)
+            .unwrap_or_default();
+        let pool = crate::batch::pool(jobs, tasks.len())?;
+        let outcomes = pool.install(|| run_tasks(scenario, models, &tasks, progress));
+        let runs = tasks
+            .iter()
+            .zip(outcomes)
+            .map(|(&(tool, model), r)| match r {
+                Ok(r) => Run {
+                    tool,
+                    model,
+                    units: Some(units_key(r.signal.units_applied).to_string()),
+                    error: None,
+                    result: Some(r),
+                },
+                Err(e) => Run {
+                    tool,
+                    model,
+                    units: None,
+                    error: Some(e.to_string()),
+                    result: None,
+                },
+            })
+            .collect();
+        let mut header = Header {
+            format: FORMAT,
+            havsim_version: VERSION.to_string(),
+            scenario_hash: String::new(),
+            shard,
+            scenario_file: scenario.file.display().to_string(),
+            scenario_text: scenario_text(scenario),
+            model: scenario.model.as_ref().map(|p| p.display().to_string()),
+            integrator: scenario.integrator.to_string(),
+            tools: scenario.tools.iter().map(|t| t.name.clone()).collect(),
+            gloves: models.iter().map(|m| m.name.clone()).collect(),
+            runs_total: scenario.tools.len() * models.len(),
+            inputs: input_files(scenario, models)
+                .iter()
+                .map(Input::of)
+                .collect(),
+        };
+        header.scenario_hash = scenario_hash(&header);
+        Ok(Partial { header, runs })
+    }
+
+    /// This partial's shard.
+    pub fn shard(&self) -> ShardId {
+        self.header.shard
+    }
+
+    /// The runs it holds and how many failed.
+    pub fn counts(&self) -> (usize, usize) {
+        let failed = self.runs.iter().filter(|r| r.result.is_none()).count();
+        (self.runs.len(), failed)
+    }
+
+    /// Each failed run: (tool, glove, error).
+    pub fn failures(&self) -> Vec<(String, String, String)> {
+        self.runs
+            .iter()
+            .filter_map(|r| {
+                let e = r.error.as_ref()?;
+                Some((
+                    self.header.tools.get(r.tool).cloned().unwrap_or_default(),
+                    self.header.gloves.get(r.model).cloned().unwrap_or_default(),
+                    e.clone(),
+                ))
+            })
+            .collect()
+    }
+
+    /// Each successful run's signal warnings: (tool, warning).
+    pub fn warnings(&self) -> Vec<(String, String)> {
+        let mut v: Vec<(String, String)> = Vec::new();
+        for r in &self.runs {
+            let Some(res) = &r.result else { continue };
+            let tool = self.header.tools.get(r.tool).cloned().unwrap_or_default();
+            for w in &res.signal.warnings {
+                let x = (tool.clone(), w.clone());
+                if !v.contains(&x) {
+                    v.push(x);
+                }
+            }
+        }
+        v
+    }
+
+    /// As `partial.toml` holds it.
+    pub fn to_toml(&self) -> Result<String, JobError> {
+        toml::to_string(self).map_err(|e| {
+            JobError::Shard(ShardError::Partial {
+                path: PARTIAL_FILE.into(),
+                why: format!("cannot write the partial: {e}"),
+            })
+        })
+    }
+}
+
+/// The partial in `dir` (a shard's output folder, or the `partial.toml` itself), its header read;
+/// the runs are read once the models have declared their sites.
+struct Loaded {
+    dir: String,
+    path: PathBuf,
+    text: String,
+    header: Header,
+}
+
+fn load(dir: &Path) -> Result<Loaded, JobError> {
+    let path = if dir.is_dir() {
+        dir.join(PARTIAL_FILE)
+    } else {
+        dir.to_path_buf()
+    };
+    let bad = |why: String| {
+        JobError::Shard(ShardError::Partial {
+            path: path.display().to_string(),
+            why,
+        })
+    };
+    let text = std::fs::read_to_string(&path).map_err(|e| {
+        bad(format!(
+            "cannot read it ({e}): give the output folders of `havsim batch` runs with a shard"
+        ))
+    })?;
+    let header: Header = toml::from_str(&text)
+        .map_err(|e| bad(format!("not a havsim partial: {}", e.message().trim())))?;
+    if header.havsim_version != VERSION {
+        return Err(JobError::Shard(ShardError::Version {
+            path: dir.display().to_string(),
+            found: header.havsim_version,
+            ours: VERSION.into(),
+        }));
+    }
+    if header.format != FORMAT || scenario_hash(&header) != header.scenario_hash {
+        return Err(bad(
+            "its header does not match its scenario hash (edited or damaged): re-run this shard"
+                .into(),
+        ));
+    }
+    Ok(Loaded {
+        dir: dir.display().to_string(),
+        path,
+        text,
+        header,
+    })
+}
+
+/// The batch the partials in `dirs` make up, with its scenario and models (to render the
+/// outputs): exactly what an unsharded batch of the scenario gives. Refuses partials of other
+/// scenarios or inputs, of other havsim versions, and duplicated or missing shards.
+pub fn merge(dirs: &[PathBuf]) -> Result<(Scenario, Vec<Model>, BatchResult), JobError> {
+    let loaded: Vec<Loaded> = dirs.iter().map(|d| load(d)).collect::<Result<_, _>>()?;
+    let Some(first) = loaded.first() else {
+        return Err(JobError::Shard(ShardError::Missing {
+            missing: vec![0],
+            n: 1,
+        }));
+    };
+    let h0 = &first.header;
+    let mut seen: Vec<Option<&str>> = vec![None; h0.shard.n];
+    for l in &loaded {
+        let h = &l.header;
+        if h.scenario_hash != h0.scenario_hash {
+            return Err(JobError::Shard(ShardError::Mismatch {
+                first: first.dir.clone(),
+                first_hash: h0.scenario_hash.clone(),
+                other: l.dir.clone(),
+                other_hash: h.scenario_hash.clone(),
+            }));
+        }
+        if h.shard.n != h0.shard.n || h.shard.k >= h.shard.n {
+            return Err(JobError::Shard(ShardError::Split {
+                first: first.dir.clone(),
+                k1: h0.shard.k,
+                n1: h0.shard.n,
+                other: l.dir.clone(),
+                k2: h.shard.k,
+                n2: h.shard.n,
+            }));
+        }
+        if let Some(prev) = seen[h.shard.k] {
+            return Err(JobError::Shard(ShardError::Duplicate {
+                k: h.shard.k,
+                n: h.shard.n,
+                first: prev.to_string(),
+                second: l.dir.clone(),
+            }));
+        }
+        seen[h.shard.k] = Some(&l.dir);
+    }
+    let missing: Vec<usize> = (0..h0.shard.n).filter(|&k| seen[k].is_none()).collect();
+    if !missing.is_empty() {
+        return Err(JobError::Shard(ShardError::Missing {
+            missing,
+            n: h0.shard.n,
+        }));
+    }
+    let (scenario, models) = rebuild(first)?;
+    let tasks = all_runs(&scenario, &models);
+    let mut outcomes: Vec<Option<Result<ReplayResult, String>>> = vec![None; tasks.len()];
+    for l in &loaded {
+        let bad = |why: String| {
+            JobError::Shard(ShardError::Partial {
+                path: l.path.display().to_string(),
+                why,
+            })
+        };
+        let p: Partial = toml::from_str(&l.text)
+            .map_err(|e| bad(format!("cannot read its runs: {}", e.message().trim())))?;
+        for r in p.runs {
+            let i = r.tool * models.len() + r.model;
+            if r.tool >= scenario.tools.len() || r.model >= models.len() || outcomes[i].is_some() {
+                return Err(bad(format!(
+                    "run (tool {}, model {}) is out of place or twice: re-run this shard",
+                    r.tool, r.model
+                )));
+            }
+            outcomes[i] = Some(match (r.result, r.error) {
+                (Some(mut res), _) => {
+                    if let Some(u) = &r.units {
+                        res.signal.units_applied = u.parse().map_err(|e| bad(format!("{e}")))?;
+                    }
+                    Ok(res)
+                }
+                (None, e) => Err(e.unwrap_or_default()),
+            });
+        }
+    }
+    let outcomes: Vec<Result<ReplayResult, String>> = outcomes
+        .into_iter()
+        .enumerate()
+        .map(|(i, o)| {
+            o.ok_or_else(|| {
+                JobError::Shard(ShardError::Partial {
+                    path: first.dir.clone(),
+                    why: format!(
+                        "no shard holds run {} (tool '{}'): the partials are incomplete; re-run the shards",
+                        i, scenario.tools[tasks[i].0].name
+                    ),
+                })
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    let inputs = h0.inputs.iter().map(Input::file).collect();
+    let r = finish(&scenario, &models, &tasks, outcomes, inputs);
+    Ok((scenario, models, r))
+}
+
+/// The scenario and models a partial ran, re-read from its text and the model and glove files,
+/// which must still be the files the shards hashed.
+fn rebuild(l: &Loaded) -> Result<(Scenario, Vec<Model>), JobError> {
+    let h = &l.header;
+    let mut scenario = Scenario::parse(&h.scenario_text, Path::new(&h.scenario_file))?;
+    scenario.model = h.model.as_ref().map(PathBuf::from);
+    scenario.integrator = h.integrator.parse()?;
+    let models = crate::models::load_models(scenario.model.as_deref(), &scenario.gloves)?;
+    for f in crate::provenance::model_files(&models) {
+        let then = h
+            .inputs
+            .iter()
+            .find(|i| i.path == f.path && i.role == f.role);
+        let now = f.sha256.clone().ok();
+        if let Some(then) = then
+            && then.sha256 != now
+        {
+            return Err(JobError::Shard(ShardError::Changed {
+                path: f.path.clone(),
+                now: now.unwrap_or_default(),
+                then: then.sha256.clone().unwrap_or_default(),
+            }));
+        }
+    }
+    let tools: Vec<String> = scenario.tools.iter().map(|t| t.name.clone()).collect();
+    let gloves: Vec<String> = models.iter().map(|m| m.name.clone()).collect();
+    if tools != h.tools || gloves != h.gloves {
+        return Err(JobError::Shard(ShardError::Partial {
+            path: l.dir.clone(),
+            why: "the scenario now gives other tools or gloves than the shards ran (a pattern matches other files?): re-run the shards".into(),
+        }));
+    }
+    Ok((scenario, models))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::load_models;
+    use crate::report::outputs::{BatchReport, batch_outputs};
+
+    const SCENARIO: &str = r#"
+[scenario]
+name = "shards"
+gloves = ["bare", "air-bladder", "gel-filled"]
+[options]
+settle_s = 0.2
+[[tools]]
+name = "grinder"
+duration = "2h"
+synth = "grinder"
+[tools.params]
+duration_s = 1.5
+sample_rate_hz = 5000
+[[tools]]
+name = "missing"
+duration = "1h"
+signal = "does-not-exist.wav"
+[[tools]]
+name = "sander"
+duration = "30m"
+synth = "sander"
+[tools.params]
+duration_s = 0.8
+sample_rate_hz = 6000
+"#;
+
+    fn scenario(dir: &Path) -> (Scenario, Vec<Model>) {
+        let p = dir.join("s.toml");
+        std::fs::write(&p, SCENARIO).unwrap();
+        let s = Scenario::from_path(&p).unwrap();
+        let m = load_models(None, &s.gloves).unwrap();
+        (s, m)
+    }
+
+    fn rendered(r: &BatchResult, models: &[Model]) -> Vec<(String, Vec<u8>)> {
+        batch_outputs(&BatchReport::new(r, models))
+            .unwrap()
+            .into_iter()
+            .map(|f| (f.name, f.bytes))
+            .collect()
+    }
+
+    #[test]
+    fn shard_ids_parse_and_refuse() {
+        assert_eq!("2/7".parse::<ShardId>().unwrap(), ShardId { k: 2, n: 7 });
+        assert_eq!("0/1".parse::<ShardId>().unwrap().to_string(), "0/1");
+        for bad in ["7/7", "1/0", "0/0", "-1/3", "3", "a/3", "1/b", ""] {
+            let e = bad.parse::<ShardId>().unwrap_err().to_string();
+            assert!(e.contains("0 <= K < N"), "{bad}: {e}");
+        }
+        assert!(
+            "8/7"
+                .parse::<ShardId>()
+                .unwrap_err()
+                .to_string()
+                .contains("K = 8")
+        );
+    }
+
+    #[test]
+    fn plan_covers_every_run_once_balanced_by_work() {
+        let d = tempfile_dir("plan");
+        let (s, m) = scenario(&d);
+        let runs = all_runs(&s, &m);
+        for n in [1, 2, 3, 7, 20] {
+            let p = plan(&s, &m, n);
+            assert_eq!(p.len(), n);
+            let mut all: Vec<_> = p.iter().flatten().copied().collect();
+            all.sort_unstable();
+            assert_eq!(all, runs, "n = {n}");
+            assert_eq!(plan(&s, &m, n), p, "deterministic");
+        }
+        // two shards: the grinder (7500 frames) and the sander (4800 frames) runs, 3 models of
+        // equal state count each, and the missing file (1 frame): LPT puts grinder runs on both
+        let p = plan(&s, &m, 2);
+        let work = |b: &Vec<(usize, usize)>| -> u64 {
+            b.iter().map(|&(t, _)| [7500u64, 1, 4800][t]).sum()
+        };
+        let (a, b) = (work(&p[0]), work(&p[1]));
+        // the greedy's bound: the spread is at most the largest single run
+        assert!(a.abs_diff(b) <= 7500, "{a} {b}");
+        assert_eq!(a + b, 3 * (7500 + 1 + 4800));
+    }
+
+    fn tempfile_dir(tag: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("havsim-shard-{tag}-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    #[test]
+    fn shards_merged_render_byte_identically_to_the_batch() {
+        let d = tempfile_dir("merge");
+        let (s, m) = scenario(&d);
+        let whole = crate::batch::run_batch(&s, &m, Some(2), &|_, _| {}).unwrap();
+        let want = rendered(&whole, &m);
+        for n in [1, 3, 4] {
+            let dirs: Vec<PathBuf> = (0..n)
+                .map(|k| {
+                    let p = Partial::run(&s, &m, ShardId { k, n }, Some(1), &|_, _| {}).unwrap();
+                    let dir = d.join(format!("n{n}-k{k}"));
+                    std::fs::create_dir_all(&dir).unwrap();
+                    std::fs::write(dir.join(PARTIAL_FILE), p.to_toml().unwrap()).unwrap();
+                    dir
+                })
+                .collect();
+            let (_, models, merged) = merge(&dirs).unwrap();
+            assert_eq!(merged, whole, "n = {n}");
+            assert_eq!(rendered(&merged, &models), want, "n = {n}");
+        }
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn non_finite_values_round_trip_bit_for_bit() {
+        let d = tempfile_dir("nan");
+        let (s, m) = scenario(&d);
+        let mut p = Partial::run(&s, &m, ShardId { k: 0, n: 1 }, Some(1), &|_, _| {}).unwrap();
+        let r = p.runs[0].result.as_mut().unwrap();
+        r.results[1].transmissibility = f64::NAN;
+        r.results[1].crest_factor = f64::INFINITY;
+        r.results[0].mtvv = f64::NEG_INFINITY;
+        r.results[0].a_bl_rms = 5e-324; // the smallest subnormal
+        r.results[0].a_w_rms = 0.1 + 0.2;
+        r.signal.a_hv = -0.0;
+        let back: Partial = toml::from_str(&p.to_toml().unwrap()).unwrap();
+        let (a, b) = (
+            p.runs[0].result.as_ref().unwrap(),
+            back.runs[0].result.as_ref().unwrap(),
+        );
+        assert!(b.results[1].transmissibility.is_nan());
+        let bits = |x: &ReplayResult| -> Vec<u64> {
+            let mut v = vec![x.signal.a_hv.to_bits(), x.signal.duration_s.to_bits()];
+            for r in &x.results {
+                v.extend([r.a_w_rms, r.a_bl_rms, r.mtvv, r.crest_factor].map(f64::to_bits));
+                v.extend(
+                    r.bands
+                        .iter()
+                        .flat_map(|b| [b.rms.to_bits(), b.weighted_rms.to_bits()]),
+                );
+                if !r.transmissibility.is_nan() {
+                    v.push(r.transmissibility.to_bits());
+                }
+            }
+            v
+        };
+        assert_eq!(bits(a), bits(b));
+        // everything else, NaN aside, is equal too
+        let mut a = a.clone();
+        let mut b = b.clone();
+        a.results[1].transmissibility = 0.0;
+        b.results[1].transmissibility = 0.0;
+        assert_eq!(a, b);
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+}
