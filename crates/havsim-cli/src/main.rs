@@ -48,6 +48,8 @@ enum Command {
     GloveTest(cmd::glove_test::Args),
     /// Every tool x glove of a scenario in parallel: which glove helps where, the day's A(8).
     Batch(cmd::batch::Args),
+    /// Merge the partial results of a sharded batch into the batch's outputs.
+    Merge(cmd::merge::Args),
     /// Glove files: `havsim glove template` prints one to start from.
     Glove(cmd::glove::Args),
     /// The documentation, built in: `havsim docs` lists the topics.
@@ -66,6 +68,7 @@ fn main() -> std::process::ExitCode {
         Command::Exposure(a) => cmd::exposure::run(a),
         Command::GloveTest(a) => cmd::glove_test::run(a),
         Command::Batch(a) => cmd::batch::run(a),
+        Command::Merge(a) => cmd::merge::run(a),
         Command::Glove(a) => cmd::glove::run(a),
         Command::Docs(a) => cmd::docs::run(a),
     };

@@ -44,6 +44,7 @@ fn is_havsim_output(name: &str) -> bool {
             | "report.md"
             | "report.html"
             | "transmissibility.svg"
+            | havsim::shard::PARTIAL_FILE
             | MANIFEST
     ) || ((name.starts_with("spectra-") || name.starts_with("bars-")) && name.ends_with(".svg"))
 }

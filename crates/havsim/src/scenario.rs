@@ -174,10 +174,11 @@ struct RawOptions {
     out: Option<String>,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Clone)]
 #[serde(deny_unknown_fields)]
 struct RawTool {
-    name: String,
+    /// Required, but for a pattern `signal` (default `{stem}`).
+    name: Option<String>,
     duration: Spanned<String>,
     signal: Option<String>,
     synth: Option<Spanned<String>>,
@@ -188,6 +189,44 @@ struct RawTool {
     scale: Option<f64>,
     sample_rate_hz: Option<f64>,
     axis_factor: Option<f64>,
+}
+
+/// The placeholder in a pattern tool's name for each file's stem.
+const STEM: &str = "{stem}";
+
+/// Whether a signal or glove entry is a file-name pattern (`*` any characters, `?` one).
+fn is_pattern(s: &str) -> bool {
+    s.contains(['*', '?'])
+}
+
+/// Whether `name` matches `pattern`: `*` any run of characters (none included), `?` exactly one,
+/// everything else itself (case-sensitive, as file names on Linux are).
+fn glob_match(pattern: &str, name: &str) -> bool {
+    let (p, n): (Vec<char>, Vec<char>) = (pattern.chars().collect(), name.chars().collect());
+    // the classic two-pointer match with backtracking to the last '*'
+    let (mut i, mut j) = (0, 0);
+    let mut star: Option<(usize, usize)> = None;
+    while j < n.len() {
+        match p.get(i) {
+            Some('*') => {
+                star = Some((i, j));
+                i += 1;
+            }
+            Some(&c) if c == '?' || c == n[j] => {
+                i += 1;
+                j += 1;
+            }
+            _ => match star {
+                Some((si, sj)) => {
+                    i = si + 1;
+                    j = sj + 1;
+                    star = Some((si, sj + 1));
+                }
+                None => return false,
+            },
+        }
+    }
+    p[i..].iter().all(|&c| c == '*')
 }
 
 /// `a/b/../c` → `a/c`, so reports show plain paths; but only where `a/b` is not a symbolic
@@ -291,8 +330,9 @@ impl Scenario {
         }
         let mut tools: Vec<Tool> = Vec::with_capacity(raw.tools.len());
         for t in raw.tools {
-            let tool = cx.tool(t, &tools)?;
-            tools.push(tool);
+            for tool in cx.tools(t, &tools)? {
+                tools.push(tool);
+            }
         }
         let total_h: f64 = tools.iter().map(|t| t.duration_h).sum();
         if total_h > 24.0 {
@@ -366,43 +406,129 @@ impl Cx<'_> {
                     .into(),
             ));
         }
-        Ok(g.into_iter()
-            .map(|s| {
-                if s == havsim_model::BARE || havsim_model::builtin_glove(&s).is_some() {
-                    s
-                } else {
-                    self.resolve(&s).display().to_string()
-                }
-            })
-            .collect())
+        let mut out = Vec::new();
+        for s in g {
+            if s == havsim_model::BARE || havsim_model::builtin_glove(&s).is_some() {
+                out.push(s);
+            } else if is_pattern(&s) {
+                let files = self
+                    .matches(&s)
+                    .map_err(|why| self.err(Some(line), format!("key 'gloves': {why}")))?;
+                out.extend(files.iter().map(|f| self.resolve(f).display().to_string()));
+            } else {
+                out.push(self.resolve(&s).display().to_string());
+            }
+        }
+        Ok(out)
+    }
+
+    /// The files in one folder whose names match the pattern `p` (its last component), as paths
+    /// like `p` (relative to the scenario when `p` is), sorted by name; none is an error.
+    fn matches(&self, p: &str) -> Result<Vec<String>, String> {
+        let (folder, name) = match p.rfind(['/', '\\']) {
+            Some(i) => (&p[..=i], &p[i + 1..]),
+            None => ("", p),
+        };
+        if is_pattern(folder) {
+            return Err(format!(
+                "'{p}': a pattern matches file names in one folder; put * and ? in the file name only"
+            ));
+        }
+        let dir = if folder.is_empty() {
+            self.base.clone()
+        } else {
+            self.resolve(folder)
+        };
+        let shown = if dir.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            dir.as_path()
+        };
+        let entries = std::fs::read_dir(shown)
+            .map_err(|e| format!("'{p}': cannot list {} ({e})", shown.display()))?;
+        let mut names: Vec<String> = entries
+            .flatten()
+            .filter(|e| std::fs::metadata(e.path()).is_ok_and(|m| m.is_file()))
+            .filter_map(|e| e.file_name().into_string().ok())
+            // hidden files (macOS's ._grinder.wav) only when the pattern asks, as in a shell
+            .filter(|n| glob_match(name, n) && (!n.starts_with('.') || name.starts_with('.')))
+            .collect();
+        if names.is_empty() {
+            return Err(format!(
+                "'{p}' matches no file in {}: check the folder and the pattern (* is any characters, ? one)",
+                shown.display()
+            ));
+        }
+        names.sort();
+        Ok(names.into_iter().map(|n| format!("{folder}{n}")).collect())
+    }
+
+    /// One `[[tools]]` table: one tool, or with a pattern `signal` one tool per matching file,
+    /// named by `name` with `{stem}` replaced by the file's stem.
+    fn tools(&self, t: Spanned<RawTool>, earlier: &[Tool]) -> Result<Vec<Tool>, JobError> {
+        let line = self.line(t.span());
+        let pattern = t.get_ref().signal.clone().filter(|p| is_pattern(p));
+        let Some(pattern) = pattern else {
+            return Ok(vec![self.tool(t, earlier)?]);
+        };
+        let name = t.get_ref().name.clone().unwrap_or_else(|| STEM.to_string());
+        let files = self
+            .matches(&pattern)
+            .map_err(|why| self.err(Some(line), format!("tool '{name}', key 'signal': {why}")))?;
+        if files.len() > 1 && !name.contains(STEM) {
+            return Err(self.err(
+                Some(line),
+                format!(
+                    "tool '{name}', key 'name': '{pattern}' matches {} files; put {STEM} in the name so each file's tool has its own (e.g. \"grinder {STEM}\")",
+                    files.len()
+                ),
+            ));
+        }
+        let span = t.span();
+        let raw = t.into_inner();
+        let mut out: Vec<Tool> = Vec::with_capacity(files.len());
+        for f in files {
+            let stem = Path::new(&f)
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let mut one = raw.clone();
+            one.name = Some(name.replace(STEM, &stem));
+            one.signal = Some(f);
+            let seen: Vec<Tool> = earlier.iter().chain(&out).cloned().collect();
+            out.push(self.tool(Spanned::new(span.clone(), one), &seen)?);
+        }
+        Ok(out)
     }
 
     /// One `[[tools]]` table; `earlier` are the tools before it (names are unique).
     fn tool(&self, t: Spanned<RawTool>, earlier: &[Tool]) -> Result<Tool, JobError> {
         let line = self.line(t.span());
         let t = t.into_inner();
-        let tool_err = |key: &str, why: String| {
-            self.err(Some(line), format!("tool '{}', key '{key}': {why}", t.name))
+        let Some(name) = t.name.clone() else {
+            return Err(self.err(
+                Some(line),
+                "a tool without 'name': name each tool (name = \"angle grinder\")".into(),
+            ));
         };
-        if earlier.iter().any(|o| o.name == t.name) {
+        let tool_err = |key: &str, why: String| {
+            self.err(Some(line), format!("tool '{name}', key '{key}': {why}"))
+        };
+        if earlier.iter().any(|o| o.name == name) {
             return Err(tool_err(
                 "name",
                 "two tools have this name; name each tool once".into(),
             ));
         }
         let dline = self.line(t.duration.span());
-        let duration_h = parse_duration_h(t.duration.get_ref()).map_err(|e| {
-            self.err(
-                Some(dline),
-                format!("tool '{}', key 'duration': {e}", t.name),
-            )
-        })?;
+        let duration_h = parse_duration_h(t.duration.get_ref())
+            .map_err(|e| self.err(Some(dline), format!("tool '{}', key 'duration': {e}", name)))?;
         if duration_h > 24.0 {
             return Err(self.err(
                 Some(dline),
                 format!(
                     "tool '{}', key 'duration': {} is longer than a day",
-                    t.name,
+                    name,
                     havsim_iso::exposure::hours_text(duration_h)
                 ),
             ));
@@ -424,7 +550,7 @@ impl Cx<'_> {
             (None, Some(name)) => self.synth_source(&t, name, &tool_err)?,
         };
         Ok(Tool {
-            name: t.name,
+            name,
             duration_h,
             source,
         })
@@ -448,7 +574,10 @@ impl Cx<'_> {
             Some(u) => Some(u.get_ref().parse::<Units>().map_err(|e| {
                 self.err(
                     Some(self.line(u.span())),
-                    format!("tool '{}', key 'units': {e}", t.name),
+                    format!(
+                        "tool '{}', key 'units': {e}",
+                        t.name.as_deref().unwrap_or_default()
+                    ),
                 )
             })?),
         };
@@ -477,10 +606,15 @@ impl Cx<'_> {
         tool_err: &dyn Fn(&str, String) -> JobError,
     ) -> Result<ToolSource, JobError> {
         let sline = self.line(name.span());
-        let profile: Profile = name
-            .get_ref()
-            .parse()
-            .map_err(|e| self.err(Some(sline), format!("tool '{}', key 'synth': {e}", t.name)))?;
+        let profile: Profile = name.get_ref().parse().map_err(|e| {
+            self.err(
+                Some(sline),
+                format!(
+                    "tool '{}', key 'synth': {e}",
+                    t.name.as_deref().unwrap_or_default()
+                ),
+            )
+        })?;
         for (key, present) in [
             ("channel", t.channel.is_some()),
             ("units", t.units.is_some()),
@@ -491,7 +625,7 @@ impl Cx<'_> {
                     Some(sline),
                     format!(
                         "tool '{}': '{key}' applies to signal files, not to a synth profile",
-                        t.name
+                        t.name.as_deref().unwrap_or_default()
                     ),
                 ));
             }
@@ -724,5 +858,100 @@ mod tests {
     fn malformed_toml_has_a_line() {
         let (line, _) = err_at("[scenario]\nname = \"x\n");
         assert_eq!(line, Some(2));
+    }
+
+    #[test]
+    fn glob_matches_like_a_shell() {
+        for (p, n, want) in [
+            ("*.wav", "grinder.wav", true),
+            ("*.wav", "grinder.csv", false),
+            ("*", "", true),
+            ("g?inder*", "grinder-2.wav", true),
+            ("g?inder*", "ginder", false),
+            ("*a*b*", "xxaxxbxx", true),
+            ("*a*b", "xxaxxbxx", false),
+            ("a*", "A", false),
+            ("??", "é1", true),
+            ("exact.wav", "exact.wav", true),
+        ] {
+            assert_eq!(glob_match(p, n), want, "{p} {n}");
+        }
+    }
+
+    #[test]
+    fn patterns_make_a_tool_per_file_and_expand_gloves() {
+        let d = std::env::temp_dir().join(format!("havsim-scenario-glob-{}", std::process::id()));
+        let rec = d.join("recordings");
+        let gl = d.join("gloves");
+        std::fs::create_dir_all(&rec).unwrap();
+        std::fs::create_dir_all(&gl).unwrap();
+        for f in [
+            "b-sander.wav",
+            "a-grinder.wav",
+            "notes.txt",
+            "._a-grinder.wav",
+        ] {
+            std::fs::write(rec.join(f), "x").unwrap();
+        }
+        let glove = include_str!("../../havsim-model/data/gloves/gel-filled.toml");
+        std::fs::write(gl.join("z.toml"), glove).unwrap();
+        std::fs::write(gl.join("y.toml"), glove).unwrap();
+        let text = r#"
+[scenario]
+name = "fleet"
+gloves = ["bare", "gloves/*.toml"]
+[[tools]]
+duration = "30m"
+signal = "recordings/*.wav"
+units = "g"
+[[tools]]
+name = "drill {stem}"
+duration = "1h"
+signal = "recordings/a-*.wav"
+"#;
+        let s = Scenario::parse(text, &d.join("s.toml")).unwrap();
+        let names: Vec<&str> = s.tools.iter().map(|t| t.name.as_str()).collect();
+        assert_eq!(names, ["a-grinder", "b-sander", "drill a-grinder"]);
+        assert!(s.tools.iter().all(|t| t.duration_h > 0.4));
+        match &s.tools[1].source {
+            ToolSource::File { path, read } => {
+                assert_eq!(path, &d.join("recordings/b-sander.wav"));
+                assert_eq!(read.units, Some(Units::StandardGravity));
+            }
+            other => panic!("{other:?}"),
+        }
+        let want_gloves = [
+            "bare".to_string(),
+            d.join("gloves/y.toml").display().to_string(),
+            d.join("gloves/z.toml").display().to_string(),
+        ];
+        assert_eq!(s.gloves, want_gloves);
+        let e = |t: &str| match Scenario::parse(t, &d.join("s.toml")) {
+            Err(JobError::Scenario { line, message, .. }) => (line, message),
+            other => panic!("{other:?}"),
+        };
+        let (line, m) = e(&text.replace("recordings/a-*.wav", "recordings/q*.wav"));
+        assert!(
+            m.contains("'recordings/q*.wav' matches no file") && m.contains("recordings"),
+            "{m}"
+        );
+        assert_eq!(line, Some(9), "the table's line");
+        let (_, m) = e(&text
+            .replace("drill {stem}", "drill")
+            .replace("a-*.wav", "*.wav"));
+        assert!(m.contains("matches 2 files") && m.contains("{stem}"), "{m}");
+        let (_, m) = e(&text.replace("recordings/*.wav", "rec*/*.wav"));
+        assert!(m.contains("in the file name only"), "{m}");
+        let (line, m) = e(&text.replace("gloves/*.toml", "gloves/*.json"));
+        assert!(
+            m.contains("key 'gloves'") && m.contains("'gloves/*.json' matches no file"),
+            "{m}"
+        );
+        assert_eq!(line, Some(4));
+        let (_, m) = e(&text.replace("name = \"drill {stem}\"\n", ""));
+        assert!(m.contains("two tools have this name"), "{m}");
+        let (_, m) = e(&text.replace("signal = \"recordings/*.wav\"", "synth = \"grinder\""));
+        assert!(m.contains("a tool without 'name'"), "{m}");
+        std::fs::remove_dir_all(&d).unwrap();
     }
 }

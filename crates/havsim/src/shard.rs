@@ -36,7 +36,7 @@ const FORMAT: u32 = 1;
 pub enum ShardError {
     /// `K/N` is not two numbers with 0 ≤ K < N.
     #[error(
-        "shard '{given}': {why}; give K/N with 0 <= K < N (K counts from 0, as SLURM_ARRAY_TASK_ID with --array=0-(N-1) and JOB_COMPLETION_INDEX do)"
+        "shard '{given}': {why}; give K/N with 0 <= K < N (K counts from 0, as Slurm's SLURM_ARRAY_TASK_ID and Kubernetes' JOB_COMPLETION_INDEX do)"
     )]
     Spec {
         /// What was given.
@@ -476,7 +476,7 @@ fn load(dir: &Path) -> Result<Loaded, JobError> {
     };
     let text = std::fs::read_to_string(&path).map_err(|e| {
         bad(format!(
-            "cannot read it ({e}): give the output folders of `havsim batch` runs with a shard"
+            "cannot read it ({e}): give the shards' output folders (each holds {PARTIAL_FILE})"
         ))
     })?;
     let header: Header = toml::from_str(&text)

@@ -11,6 +11,7 @@ use havsim::report::batch::{render, slug};
 use havsim::report::outputs::{BatchReport, batch_outputs};
 use havsim::report::report_error;
 use havsim::scenario::Scenario;
+use havsim::shard::{PARTIAL_FILE, Partial, ShardId};
 
 use crate::outdir::OutputDir;
 use crate::output::{self, Format};
@@ -22,6 +23,7 @@ use crate::output::{self, Format};
   havsim batch scenarios/workshop.toml
   havsim batch day.toml --out results/monday --jobs 2
   havsim batch day.toml --format json > day.json
+  havsim batch day.toml --shard 2/8 --out parts/2     then: havsim merge parts/* --out day
 
 The day's exposure at the handle and its verdict are printed as havsim exposure gives them.
 More: havsim docs scenarios, havsim docs outputs")]
@@ -46,6 +48,18 @@ pub struct Args {
     /// Output format on stdout.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
+    /// Run only slice K of N (K = 0 .. N-1) of the tool x glove runs, balanced by estimated work,
+    /// and write its partial results (partial.toml) into --out (required); `havsim merge` then
+    /// makes the batch's outputs from all N. K counts from 0, so Slurm's $SLURM_ARRAY_TASK_ID
+    /// (with --array=0-(N-1)) and Kubernetes' $JOB_COMPLETION_INDEX pass straight in
+    /// (`havsim docs scale`).
+    #[arg(long, value_name = "K/N", value_parser = parse_shard)]
+    shard: Option<ShardId>,
+}
+
+fn parse_shard(s: &str) -> Result<ShardId, String> {
+    s.parse()
+        .map_err(|e: havsim::shard::ShardError| e.to_string())
 }
 
 /// Writes every file of the batch's output set (havsim::report's registry) into the folder.
@@ -84,21 +98,73 @@ pub fn run(a: Args) -> Result<ExitCode> {
             b.set_position(done as u64);
         }
     };
+    if a.shard.is_some() && a.out.is_none() {
+        anyhow::bail!(
+            "--shard needs --out DIR: each shard writes its partial results into a folder of its own"
+        );
+    }
     // The output folder is checked and locked before the computation, not after it.
-    // Never silently nothing: without --out or the scenario's `out`, results/<scenario name>.
-    let dir = a.out.clone().or(scenario.out.clone()).unwrap_or_else(|| {
+    let dir = a.out.clone().unwrap_or_else(|| default_dir(&scenario));
+    let out_dir = OutputDir::prepare(&dir)?;
+    if let Some(shard) = a.shard {
+        let p = Partial::run(&scenario, &models, shard, a.jobs, &progress)?;
+        if let Some(b) = &bar {
+            b.finish_and_clear();
+        }
+        return write_partial(out_dir, &dir, &p);
+    }
+    let r = run_batch(&scenario, &models, a.jobs, &progress)?;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    deliver(out_dir, &dir, r, &models, a.format)
+}
+
+/// Without --out or the scenario's `out`, results/<scenario name>: never silently nothing.
+pub fn default_dir(scenario: &Scenario) -> PathBuf {
+    scenario.out.clone().unwrap_or_else(|| {
         let name = slug(&scenario.name);
         Path::new("results").join(if name.is_empty() {
             "scenario".into()
         } else {
             name
         })
-    });
-    let mut out_dir = OutputDir::prepare(&dir)?;
-    let r = run_batch(&scenario, &models, a.jobs, &progress)?;
-    if let Some(b) = &bar {
-        b.finish_and_clear();
+    })
+}
+
+/// A shard's partial into its folder, its warnings and failed runs on stderr. A failed run is a
+/// result of the batch (the merge reports it and exits 1), not a failure of the shard.
+fn write_partial(mut out_dir: OutputDir, dir: &Path, p: &Partial) -> Result<ExitCode> {
+    for (tool, w) in p.warnings() {
+        eprintln!("havsim: warning: {tool}: {w}");
     }
+    for (tool, glove, e) in p.failures() {
+        eprintln!("havsim: error: tool '{tool}' with glove {glove}: {e}");
+    }
+    out_dir.put(PARTIAL_FILE, p.to_toml()?.as_bytes())?;
+    out_dir.commit()?;
+    let (runs, failed) = p.counts();
+    println!(
+        "shard {}: {runs} tool x glove runs ({failed} failed) in {}",
+        p.shard(),
+        dir.join(PARTIAL_FILE).display()
+    );
+    println!(
+        "when all {} shards are done: havsim merge SHARD_DIR... --out DIR",
+        p.shard().n
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The batch's warnings and failures on stderr, its output set into `out_dir`, its table on
+/// stdout; exit 1 when a tool failed. Shared by `batch` and `merge`, so both write the same.
+pub fn deliver(
+    out_dir: OutputDir,
+    dir: &Path,
+    r: BatchResult,
+    models: &[Model],
+    format: Format,
+) -> Result<ExitCode> {
     for tool in &r.tools {
         for w in &tool.signal.warnings {
             eprintln!("havsim: warning: {}: {w}", tool.tool);
@@ -124,10 +190,11 @@ pub fn run(a: Args) -> Result<ExitCode> {
     for f in &mut r.failures {
         f.error = report_error(&f.error);
     }
-    write_outputs(&mut out_dir, &r, &models)?;
+    let mut out_dir = out_dir;
+    write_outputs(&mut out_dir, &r, models)?;
     let files = out_dir.commit()?;
     eprintln!("havsim: wrote {} files to {}", files.len(), dir.display());
-    output::print(&render(&r, a.format.into())?)?;
+    output::print(&render(&r, format.into())?)?;
     Ok(if r.failures.is_empty() {
         ExitCode::SUCCESS
     } else {

@@ -5,6 +5,7 @@ pub mod docs;
 pub mod exposure;
 pub mod glove;
 pub mod glove_test;
+pub mod merge;
 pub mod model;
 pub mod replay;
 pub mod simulate;
