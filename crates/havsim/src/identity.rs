@@ -131,7 +131,7 @@ impl std::str::FromStr for Place {
     fn from_str(s: &str) -> Result<Place, String> {
         match s {
             "handle" => Ok(Place::Handle),
-            site => site.parse().map(Place::Site).map_err(|e| format!("{e}")),
+            site => site.parse().map(Place::Site),
         }
     }
 }

@@ -716,16 +716,29 @@ sample_rate_hz = 6000
             assert_eq!(all, runs, "n = {n}");
             assert_eq!(plan(&s, &m, n), p, "deterministic");
         }
-        // two shards: the grinder (7500 frames) and the sander (4800 frames) runs, 3 models of
-        // equal state count each, and the missing file (1 frame): LPT puts grinder runs on both
-        let p = plan(&s, &m, 2);
-        let work = |b: &Vec<(usize, usize)>| -> u64 {
-            b.iter().map(|&(t, _)| [7500u64, 1, 4800][t]).sum()
-        };
-        let (a, b) = (work(&p[0]), work(&p[1]));
-        // the greedy's bound: the spread is at most the largest single run
-        assert!(a.abs_diff(b) <= 7500, "{a} {b}");
-        assert_eq!(a + b, 3 * (7500 + 1 + 4800));
+        // the list-scheduling bound: no shard carries more than the ideal share plus the
+        // largest run (work = frames x states: 7500, 1 and 4800 frames; 2 x dof per model)
+        let frames = [7500u64, 1, 4800];
+        let work = |&(t, mi): &(usize, usize)| frames[t] * 2 * m[mi].dof() as u64;
+        let total: u64 = runs.iter().map(work).sum();
+        let largest = runs.iter().map(work).max().unwrap();
+        for n in [2, 3, 4] {
+            let loads: Vec<u64> = plan(&s, &m, n)
+                .iter()
+                .map(|b| b.iter().map(work).sum())
+                .collect();
+            assert_eq!(loads.iter().sum::<u64>(), total);
+            let max = *loads.iter().max().unwrap();
+            assert!(
+                max * n as u64 <= total + n as u64 * largest,
+                "{n}: {loads:?}"
+            );
+            // and better than splitting by count would be here: the grinder runs are apart
+            if n == 2 {
+                let p = plan(&s, &m, 2);
+                assert!(p.iter().all(|b| b.iter().any(|&(t, _)| t == 0)), "{p:?}");
+            }
+        }
     }
 
     fn tempfile_dir(tag: &str) -> PathBuf {

@@ -49,6 +49,11 @@ pub const TOPICS: &[(&str, &str, &str)] = &[
         include_str!("../../../../docs/simulation.md"),
     ),
     (
+        "scale",
+        "sharded batches: Slurm job arrays, Kubernetes Indexed Jobs, merge",
+        include_str!("../../../../docs/scale.md"),
+    ),
+    (
         "performance",
         "speed and memory, and how they were measured",
         include_str!("../../../../docs/performance.md"),
