@@ -230,7 +230,8 @@ fn merges_of_wrong_sets_are_refused_and_write_nothing() {
         "{e}"
     );
     nothing_written(&e);
-    // one recording changed between the shards: their hashes differ
+    // a recording changed between two shards that both read it (the longest recording's two
+    // heaviest runs go to different shards)
     ok(
         d,
         &["batch", "fleet.toml", "--shard", "0/2", "--out", "before"],
@@ -241,13 +242,13 @@ fn merges_of_wrong_sets_are_refused_and_write_nothing() {
             "synth",
             "grinder",
             "--duration",
-            "0.6",
+            "2.0",
             "--fs",
             "5000",
             "--seed",
             "9",
             "-o",
-            "rec/grinder-0.wav",
+            "rec/grinder-3.wav",
         ],
     );
     ok(
@@ -255,7 +256,27 @@ fn merges_of_wrong_sets_are_refused_and_write_nothing() {
         &["batch", "fleet.toml", "--shard", "1/2", "--out", "after"],
     );
     let e = fails(d, &["merge", "before", "after", "--out", "out"]);
-    assert!(e.contains("different scenarios or inputs"), "{e}");
+    assert!(
+        e.contains("rec/grinder-3.wav was read with different contents by before")
+            && e.contains("and after"),
+        "{e}"
+    );
+    nothing_written(&e);
+    // a glove file that changed after the shards ran
+    let glove = include_str!("../crates/havsim-model/data/gloves/gel-filled.toml")
+        .replace("name = \"gel-filled\"", "name = \"mine\"");
+    std::fs::write(d.join("mine.toml"), &glove).unwrap();
+    std::fs::write(
+        d.join("g.toml"),
+        text.replace("\"gel-filled\"]", "\"mine.toml\"]"),
+    )
+    .unwrap();
+    ok(d, &["batch", "g.toml", "--shard", "0/1", "--out", "g0"]);
+    let stiffer = glove.replace("c4 = { value = 75,", "c4 = { value = 80,");
+    assert_ne!(stiffer, glove);
+    std::fs::write(d.join("mine.toml"), stiffer).unwrap();
+    let e = fails(d, &["merge", "g0", "--out", "out"]);
+    assert!(e.contains("mine.toml changed since the shards ran"), "{e}");
     nothing_written(&e);
     // another havsim version
     std::fs::create_dir_all(d.join("old")).unwrap();

@@ -318,14 +318,33 @@ pub(crate) fn input_files(
     scenario: &Scenario,
     models: &[Model],
 ) -> Vec<crate::provenance::InputFile> {
+    input_files_hashing(scenario, models, &|_| true)
+}
+
+/// [`input_files`], but a signal file's SHA-256 only for the tools `hash` names (the others: an
+/// empty error, filled in later): a shard hashes the recordings it reads, not the whole fleet's.
+pub(crate) fn input_files_hashing(
+    scenario: &Scenario,
+    models: &[Model],
+    hash: &dyn Fn(usize) -> bool,
+) -> Vec<crate::provenance::InputFile> {
     use crate::provenance::InputFile;
     let mut v = Vec::new();
     if scenario.file.is_file() {
         v.push(InputFile::new("scenario", &scenario.file));
     }
-    for tool in &scenario.tools {
+    for (t, tool) in scenario.tools.iter().enumerate() {
         if let ToolSource::File { path, .. } = &tool.source {
-            v.push(InputFile::new(&format!("signal ({})", tool.name), path));
+            let role = format!("signal ({})", tool.name);
+            v.push(if hash(t) {
+                InputFile::new(&role, path)
+            } else {
+                InputFile {
+                    role,
+                    path: path.display().to_string(),
+                    sha256: Err(String::new()),
+                }
+            });
         }
     }
     v.extend(crate::provenance::model_files(models));

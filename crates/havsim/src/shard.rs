@@ -17,7 +17,7 @@ use havsim_model::Model;
 use serde::{Deserialize, Serialize};
 
 use crate::JobError;
-use crate::batch::{BatchResult, all_runs, finish, input_files, run_tasks};
+use crate::batch::{BatchResult, all_runs, finish, input_files_hashing, run_tasks};
 use crate::provenance::{InputFile, sha256_bytes};
 use crate::replay::ReplayResult;
 use crate::scenario::{Scenario, ToolSource};
@@ -115,6 +115,22 @@ pub enum ShardError {
         missing: Vec<usize>,
         /// The number of shards.
         n: usize,
+    },
+    /// Two shards read one recording with different contents.
+    #[error(
+        "{path} was read with different contents by {first} (SHA-256 {first_hash:.12}…) and {second} ({second_hash:.12}…): it changed while the shards ran; re-run them on the final file"
+    )]
+    Differs {
+        /// The recording.
+        path: String,
+        /// One shard's folder.
+        first: String,
+        /// Its hash (or why it could not be read).
+        first_hash: String,
+        /// The other shard's folder.
+        second: String,
+        /// Its hash.
+        second_hash: String,
     },
     /// A model or glove file differs from the one the shards ran.
     #[error(
@@ -284,6 +300,7 @@ struct Header {
     gloves: Vec<String>,
     /// Every run of the batch (all shards).
     runs_total: usize,
+    /// The input files; a recording's SHA-256 is in the shards that read it (`signals`).
     inputs: Vec<Input>,
 }
 
@@ -307,6 +324,8 @@ struct Run {
 pub struct Partial {
     #[serde(flatten)]
     header: Header,
+    /// The recordings this shard read, hashed.
+    signals: Vec<Input>,
     runs: Vec<Run>,
 }
 
@@ -391,13 +410,32 @@ impl Partial {
             tools: scenario.tools.iter().map(|t| t.name.clone()).collect(),
             gloves: models.iter().map(|m| m.name.clone()).collect(),
             runs_total: scenario.tools.len() * models.len(),
-            inputs: input_files(scenario, models)
-                .iter()
-                .map(Input::of)
-                .collect(),
+            inputs: Vec::new(),
         };
+        let ran = |t: usize| tasks.iter().any(|&(x, _)| x == t);
+        let mut signals = Vec::new();
+        for f in input_files_hashing(scenario, models, &ran) {
+            let i = Input::of(&f);
+            if f.role.starts_with("signal (") {
+                // the path in the hash, the content per shard
+                if f.sha256 != Err(String::new()) {
+                    signals.push(i.clone());
+                }
+                header.inputs.push(Input {
+                    sha256: None,
+                    error: None,
+                    ..i
+                });
+            } else {
+                header.inputs.push(i);
+            }
+        }
         header.scenario_hash = scenario_hash(&header);
-        Ok(Partial { header, runs })
+        Ok(Partial {
+            header,
+            signals,
+            runs,
+        })
     }
 
     /// This partial's shard.
@@ -555,6 +593,7 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Scenario, Vec<Model>, BatchResult), Jo
     let (scenario, models) = rebuild(first)?;
     let tasks = all_runs(&scenario, &models);
     let mut outcomes: Vec<Option<Result<ReplayResult, String>>> = vec![None; tasks.len()];
+    let mut read: Vec<(&str, Input)> = Vec::new();
     for l in &loaded {
         let bad = |why: String| {
             JobError::Shard(ShardError::Partial {
@@ -564,6 +603,7 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Scenario, Vec<Model>, BatchResult), Jo
         };
         let p: Partial = toml::from_str(&l.text)
             .map_err(|e| bad(format!("cannot read its runs: {}", e.message().trim())))?;
+        read.extend(p.signals.into_iter().map(|i| (l.dir.as_str(), i)));
         for r in p.runs {
             let i = r.tool * models.len() + r.model;
             if r.tool >= scenario.tools.len() || r.model >= models.len() || outcomes[i].is_some() {
@@ -598,9 +638,38 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Scenario, Vec<Model>, BatchResult), Jo
             })
         })
         .collect::<Result<_, _>>()?;
-    let inputs = h0.inputs.iter().map(Input::file).collect();
+    let inputs = recordings(&h0.inputs, read)?;
     let r = finish(&scenario, &models, &tasks, outcomes, inputs);
     Ok((scenario, models, r))
+}
+
+/// The input files with each recording's SHA-256 from the shards that read it (folder, input);
+/// shards that read one recording with different contents are refused.
+fn recordings(inputs: &[Input], read: Vec<(&str, Input)>) -> Result<Vec<InputFile>, JobError> {
+    let mut out: Vec<(Option<&str>, Input)> = inputs.iter().map(|i| (None, i.clone())).collect();
+    for (dir, s) in read {
+        let Some(slot) = out
+            .iter_mut()
+            .find(|(_, i)| i.role == s.role && i.path == s.path)
+        else {
+            continue;
+        };
+        match slot.0 {
+            None => *slot = (Some(dir), s),
+            Some(first) if slot.1 != s => {
+                let hash = |i: &Input| i.sha256.clone().or(i.error.clone()).unwrap_or_default();
+                return Err(JobError::Shard(ShardError::Differs {
+                    path: s.path.clone(),
+                    first: first.to_string(),
+                    first_hash: hash(&slot.1),
+                    second: dir.to_string(),
+                    second_hash: hash(&s),
+                }));
+            }
+            Some(_) => {}
+        }
+    }
+    Ok(out.iter().map(|(_, i)| i.file()).collect())
 }
 
 /// The scenario and models a partial ran, re-read from its text and the model and glove files,
