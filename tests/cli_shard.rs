@@ -351,6 +351,20 @@ fn shard_arguments_are_checked() {
     }
     let e = fails(d, &["batch", "fleet.toml", "--shard", "0/2"]);
     assert!(e.contains("--shard needs --out DIR"), "{e}");
+    let e = fails(
+        d,
+        &[
+            "batch",
+            "fleet.toml",
+            "--shard",
+            "0/2",
+            "--out",
+            "p",
+            "--format",
+            "json",
+        ],
+    );
+    assert!(e.contains("give it to havsim merge"), "{e}");
     // the help says how K counts
     let h = stdout(&ok(d, &["batch", "--help"]));
     assert!(

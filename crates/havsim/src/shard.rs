@@ -7,7 +7,8 @@
 //! so a shard plans what it needs and gets the same bits), so any split gives the same numbers.
 //!
 //! The partial (`partial.toml`) holds every run's full result, the failed runs' errors, the
-//! scenario text, the hashed inputs and a scenario hash over all of them. It is TOML, not JSON,
+//! scenario text, the hashed scenario, model and glove files and the recordings this shard read,
+//! and a scenario hash over the scenario as run (text, settings, input paths, file hashes). It is TOML, not JSON,
 //! because TOML writes `nan` and `inf` (JSON cannot: a silent handle's NaN ratios would be lost)
 //! and f64 in shortest round-trip form, so every number reads back bit for bit.
 

@@ -93,11 +93,18 @@ pub fn run(a: Args) -> Result<ExitCode> {
     } else {
         None
     };
-    let progress = |done: usize, _total: usize| {
+    // a shard runs fewer than all: the bar takes the count it is given
+    let progress = |done: usize, total: usize| {
         if let Some(b) = &bar {
+            b.set_length(total as u64);
             b.set_position(done as u64);
         }
     };
+    if a.shard.is_some() && a.format != Format::Table {
+        anyhow::bail!(
+            "--format is for the batch's results, which a shard does not have: give it to havsim merge"
+        );
+    }
     if a.shard.is_some() && a.out.is_none() {
         anyhow::bail!(
             "--shard needs --out DIR: each shard writes its partial results into a folder of its own"
