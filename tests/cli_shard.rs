@@ -563,3 +563,57 @@ fn the_kubernetes_example_passes_the_completion_index_as_k() {
         files(&data.join("whole"))
     );
 }
+
+#[test]
+fn scenario_patterns_expand_recordings_and_gloves() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path();
+    fleet(d);
+    std::fs::create_dir_all(d.join("gloves")).unwrap();
+    let glove = include_str!("../crates/havsim-model/data/gloves/gel-filled.toml");
+    for g in ["soft", "firm"] {
+        std::fs::write(
+            d.join(format!("gloves/{g}.toml")),
+            glove.replace("name = \"gel-filled\"", &format!("name = \"{g}\"")),
+        )
+        .unwrap();
+    }
+    let s = "[scenario]\nname = \"p\"\ngloves = [\"bare\", \"gloves/*.toml\"]\n[[tools]]\nname = \"g {stem}\"\nduration = \"1h\"\nsignal = \"rec/grinder-?.wav\"\n";
+    std::fs::write(d.join("p.toml"), s).unwrap();
+    ok(d, &["batch", "p.toml", "--out", "p"]);
+    let csv = std::fs::read_to_string(d.join("p/results.csv")).unwrap();
+    // four tools by file name, three models (bare, then the glove files sorted: firm, soft)
+    for tool in ["g grinder-0", "g grinder-1", "g grinder-2", "g grinder-3"] {
+        let rows: Vec<&str> = csv
+            .lines()
+            .filter(|l| l.starts_with(&format!("{tool},")))
+            .collect();
+        let gloves: Vec<&str> = rows.iter().map(|l| l.split(',').nth(1).unwrap()).collect();
+        assert!(
+            gloves.contains(&"firm") && gloves.contains(&"soft"),
+            "{tool}: {csv}"
+        );
+        let first = |g: &str| gloves.iter().position(|x| *x == g).unwrap();
+        assert!(
+            first("bare") < first("firm") && first("firm") < first("soft"),
+            "{gloves:?}"
+        );
+    }
+    // a pattern that matches nothing: the file, line and pattern
+    std::fs::write(d.join("q.toml"), s.replace("grinder-?.wav", "drill-*.wav")).unwrap();
+    let e = fails(d, &["batch", "q.toml", "--out", "q"]);
+    assert!(
+        e.contains("q.toml:4: tool 'g {stem}', key 'signal': 'rec/drill-*.wav' matches no file"),
+        "{e}"
+    );
+    std::fs::write(
+        d.join("q.toml"),
+        s.replace("gloves/*.toml", "gloves/*.json"),
+    )
+    .unwrap();
+    let e = fails(d, &["batch", "q.toml", "--out", "q"]);
+    assert!(
+        e.contains("q.toml:3: key 'gloves': 'gloves/*.json' matches no file"),
+        "{e}"
+    );
+}
