@@ -304,6 +304,17 @@ fn merges_of_wrong_sets_are_refused_and_write_nothing() {
     .unwrap();
     let e = fails(d, &["merge", "parts-2/0", "old", "--out", "out"]);
     assert!(e.contains("does not match its scenario hash"), "{e}");
+    // a damaged shard id or run index is refused, never a panic or a huge allocation
+    for (from, to) in [
+        ("n = 2\n", "n = 0\n"),
+        ("n = 2\n", "n = 99999999999\n"),
+        ("[[runs]]\ntool = ", "[[runs]]\ntool = 999999999999"),
+    ] {
+        assert!(p.contains(from), "{from}");
+        std::fs::write(d.join("old/partial.toml"), p.replacen(from, to, 1)).unwrap();
+        let e = fails(d, &["merge", "parts-2/0", "old", "--out", "out"]);
+        assert!(e.contains("old"), "{e}");
+    }
     // not a shard folder; the merge into a shard's own folder
     let e = fails(d, &["merge", "rec", "--out", "out"]);
     assert!(

@@ -29,6 +29,10 @@ pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 /// The partial's file name inside a shard's output folder.
 pub const PARTIAL_FILE: &str = "partial.toml";
 
+/// Most shards of one batch (Slurm's largest job array is 4 million tasks; a batch of more shards
+/// than this would be mostly empty ones).
+pub const MAX_SHARDS: usize = 1_000_000;
+
 /// Layout of `partial.toml`; bumped when it changes.
 const FORMAT: u32 = 1;
 
@@ -184,6 +188,9 @@ impl std::str::FromStr for ShardId {
         }
         if k >= n {
             return Err(err(&format!("K = {k} is not below N = {n}")));
+        }
+        if n > MAX_SHARDS {
+            return Err(err(&format!("N = {n} is more than {MAX_SHARDS} shards")));
         }
         Ok(ShardId { k, n })
     }
@@ -527,7 +534,8 @@ fn load(dir: &Path) -> Result<Loaded, JobError> {
             ours: VERSION.into(),
         }));
     }
-    if header.format != FORMAT || scenario_hash(&header) != header.scenario_hash {
+    let shard_ok = header.shard.k < header.shard.n && header.shard.n <= MAX_SHARDS;
+    if header.format != FORMAT || !shard_ok || scenario_hash(&header) != header.scenario_hash {
         return Err(bad(
             "its header does not match its scenario hash (edited or damaged): re-run this shard"
                 .into(),
@@ -606,8 +614,9 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Scenario, Vec<Model>, BatchResult), Jo
             .map_err(|e| bad(format!("cannot read its runs: {}", e.message().trim())))?;
         read.extend(p.signals.into_iter().map(|i| (l.dir.as_str(), i)));
         for r in p.runs {
-            let i = r.tool * models.len() + r.model;
-            if r.tool >= scenario.tools.len() || r.model >= models.len() || outcomes[i].is_some() {
+            let in_place = r.tool < scenario.tools.len() && r.model < models.len();
+            let i = r.tool.saturating_mul(models.len()).saturating_add(r.model);
+            if !in_place || outcomes[i].is_some() {
                 return Err(bad(format!(
                     "run (tool {}, model {}) is out of place or twice: re-run this shard",
                     r.tool, r.model
@@ -771,6 +780,8 @@ sample_rate_hz = 6000
                 .to_string()
                 .contains("K = 8")
         );
+        let e = "0/1000001".parse::<ShardId>().unwrap_err().to_string();
+        assert!(e.contains("more than 1000000 shards"), "{e}");
     }
 
     #[test]
