@@ -19,6 +19,7 @@ mod assembly;
 mod error;
 pub mod file;
 mod gloves;
+mod impedance;
 pub mod modes;
 pub mod paper;
 mod site;
@@ -34,6 +35,7 @@ pub use file::{Glove, MAX_COORDINATES, MAX_FILE_BYTES, ModelFile, Parameter, Uni
 pub use gloves::{
     BARE, BUILTIN_GLOVES, BuiltinGlove, builtin_glove, builtin_glove_names, default_gloves,
 };
+pub use impedance::DrivingPoint;
 pub use modes::Modes;
 pub use site::{MAX_SITE_NAME, MAX_SITE_NAMES, Site};
 pub use state_space::StateSpace;
@@ -61,6 +63,8 @@ pub struct Model {
     default_sites: Vec<Site>,
     /// The handle inputs, in column order of k_in, c_in and B.
     inputs: Vec<String>,
+    /// Masses that ride on the handle (the network's `handle_masses`: glove masses m2, m3), kg.
+    handle_mass_kg: f64,
 }
 
 impl Model {
@@ -109,6 +113,7 @@ impl Model {
             glove_file: glove.map(|g| g.file.as_str()),
         };
         let assembled = assembly::assemble(network, &file.inputs, &lookup)?;
+        let handle_mass_kg = impedance::handle_mass(network, &parameters)?;
         if assembled
             .matrices
             .k_in
@@ -137,6 +142,7 @@ impl Model {
             site_order: file.sites.clone(),
             default_sites: file.default_sites.clone(),
             inputs: file.inputs.clone(),
+            handle_mass_kg,
         };
         model.check_static_stability(&file.file)?;
         Ok(model)
