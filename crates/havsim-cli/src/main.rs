@@ -34,6 +34,8 @@ struct Cli {
 enum Command {
     /// Frequency response |T_site(f)| of the bare hand and gloves (the seed paper's Fig. 4).
     Transmissibility(cmd::transmissibility::Args),
+    /// Driving-point impedance Z = F/v and apparent mass at the handle, against ISO 10068.
+    Impedance(cmd::impedance::Args),
     /// The model: coordinates, parameters, natural frequencies, damping ratios.
     Model(cmd::model::Args),
     /// Replay a signal through the model: W_h-weighted vibration at handle, fingers, palm, forearm.
@@ -59,6 +61,7 @@ fn main() -> std::process::ExitCode {
     output::remove_outputs_on_signal();
     let result = match cli.command {
         Command::Transmissibility(a) => cmd::transmissibility::run(a),
+        Command::Impedance(a) => cmd::impedance::run(a),
         Command::Model(a) => cmd::model::run(a),
         Command::Replay(a) => cmd::replay::run(a),
         Command::Simulate(a) => cmd::simulate::run(a),

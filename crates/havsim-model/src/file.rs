@@ -304,7 +304,7 @@ enum RawCoefficient {
     Name(String),
 }
 
-fn toml_error(file: &str, text: &str, err: toml::de::Error) -> ModelError {
+pub(crate) fn toml_error(file: &str, text: &str, err: toml::de::Error) -> ModelError {
     let line = err.span().map(|s| line_of(text, s.start));
     ModelError::new(file, line, plain_toml_message(err.message().trim()))
 }
@@ -902,5 +902,97 @@ mod plain_message_tests {
         assert_eq!(Unit::parse_scaled("g"), Some((Unit::Kilogram, 1e-3)));
         assert_eq!(Unit::parse_scaled("N/m"), Some((Unit::NewtonPerMetre, 1.0)));
         assert_eq!(Unit::parse_scaled("furlong"), None);
+    }
+}
+
+/// A parameter's new value and source, for [`with_parameters`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParameterUpdate {
+    /// The parameter's name in `[parameters]`.
+    pub name: String,
+    /// The new value, in `unit`.
+    pub value: f64,
+    /// Its unit (written as its symbol).
+    pub unit: Unit,
+    /// The new `source`.
+    pub source: String,
+}
+
+/// `text` (a model or glove file) with the `[parameters]` entries of `updates` replaced, every
+/// other byte (comments, order, networks) kept: what `havsim fit` writes.
+pub fn with_parameters(
+    text: &str,
+    file: &str,
+    updates: &[ParameterUpdate],
+) -> Result<String, ModelError> {
+    #[derive(Deserialize)]
+    struct Params {
+        parameters: BTreeMap<String, Spanned<toml::Value>>,
+    }
+    let raw: Params = toml::from_str(text).map_err(|e| toml_error(file, text, e))?;
+    let mut spans = Vec::with_capacity(updates.len());
+    for u in updates {
+        let span = raw
+            .parameters
+            .get(&u.name)
+            .ok_or_else(|| {
+                ModelError::new(
+                    file,
+                    None,
+                    format!("no parameter '{}' in [parameters] to update", u.name),
+                )
+            })?
+            .span();
+        let source = toml::Value::String(u.source.clone()).to_string();
+        spans.push((
+            span,
+            format!(
+                "{{ value = {:e}, unit = \"{}\", source = {source} }}",
+                u.value,
+                u.unit.symbol()
+            ),
+        ));
+    }
+    spans.sort_by_key(|(s, _)| std::cmp::Reverse(s.start));
+    let mut out = text.to_string();
+    for (span, new) in spans {
+        out.replace_range(span, &new);
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod update_tests {
+    use super::*;
+
+    #[test]
+    fn updated_parameters_load_back_and_nothing_else_changes() {
+        let updates = [ParameterUpdate {
+            name: "k2".into(),
+            value: 12345.678,
+            unit: Unit::NewtonPerMetre,
+            source: "fit to \"x.csv\" (2026-01-01)".into(),
+        }];
+        let text = with_parameters(BUILTIN_MODEL_TOML, "b.toml", &updates).unwrap();
+        let m = ModelFile::parse(&text, "b.toml").unwrap();
+        assert_eq!(m.parameters["k2"].value, 12345.678);
+        assert_eq!(m.parameters["k2"].source, "fit to \"x.csv\" (2026-01-01)");
+        let orig = ModelFile::builtin();
+        for (name, p) in &orig.parameters {
+            if name != "k2" {
+                assert_eq!(m.parameters[name].value, p.value, "{name}");
+            }
+        }
+        assert_eq!(m.bare, orig.bare);
+        let e = with_parameters(
+            BUILTIN_MODEL_TOML,
+            "b.toml",
+            &[ParameterUpdate {
+                name: "k99".into(),
+                ..updates[0].clone()
+            }],
+        )
+        .unwrap_err();
+        assert!(e.message.contains("k99"));
     }
 }

@@ -22,6 +22,7 @@ mod gloves;
 mod impedance;
 pub mod modes;
 pub mod paper;
+pub mod reference;
 mod site;
 mod state_space;
 
@@ -31,7 +32,10 @@ use nalgebra::{Complex, DMatrix, DVector};
 
 pub use assembly::{Coordinate, Element, Matrices};
 pub use error::ModelError;
-pub use file::{Glove, MAX_COORDINATES, MAX_FILE_BYTES, ModelFile, Parameter, Unit, read_limited};
+pub use file::{
+    Glove, MAX_COORDINATES, MAX_FILE_BYTES, ModelFile, Parameter, ParameterUpdate, Unit,
+    read_limited, with_parameters,
+};
 pub use gloves::{
     BARE, BUILTIN_GLOVES, BuiltinGlove, builtin_glove, builtin_glove_names, default_gloves,
 };

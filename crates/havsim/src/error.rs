@@ -244,6 +244,16 @@ pub enum JobError {
         /// Given.
         points: usize,
     },
+    /// A fit's data, parameters or bounds are bad, or the fit failed.
+    #[error("{file}{}: {message}", line.map(|l| format!(":{l}")).unwrap_or_default())]
+    Fit {
+        /// The data, model or glove file (or the data's name, `iso10068:z`).
+        file: String,
+        /// 1-based line, when known.
+        line: Option<usize>,
+        /// What is wrong and what to do.
+        message: String,
+    },
     /// Writing a result failed.
     #[error("cannot write {path}: {source}")]
     Io {

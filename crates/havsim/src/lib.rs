@@ -9,7 +9,9 @@
 //! - [`identity`]: who and where a result is about ([`Subject`], [`Place`]).
 //! - [`pipeline`]: the one time-domain pipeline (source → checks → pre-roll → engine → sinks)
 //!   under replay, simulate, batch and the simulated glove test.
-//! - [`response`]: transmissibility sweeps in the frequency domain.
+//! - [`response`]: transmissibility sweeps and the driving-point impedance in the frequency
+//!   domain, with the ISO 10068 comparison.
+//! - [`fit`]: model or glove parameters fitted to a measured response (Levenberg–Marquardt).
 //! - [`replay`]: a signal through every model, ISO 5349 metrics at the handle and each site.
 //! - [`exposure`]: a working day's A(8), HSE points, time to the action and limit values.
 //! - [`glove_test`]: the virtual ISO 10819-style glove test.
@@ -25,6 +27,7 @@
 pub mod batch;
 mod error;
 pub mod exposure;
+pub mod fit;
 pub mod glove_test;
 pub mod identity;
 pub mod models;

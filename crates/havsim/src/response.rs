@@ -1,5 +1,7 @@
-//! Transmissibility in the frequency domain: T_site(jω) for each model, site and frequency.
+//! The frequency domain: transmissibility T_site(jω) for each model, site and frequency, and
+//! the driving-point impedance at the handle with its comparison to a reference (ISO 10068).
 
+use havsim_model::reference::{Comparison, ImpedanceReference};
 use havsim_model::{Model, Site};
 use serde::Serialize;
 
@@ -84,6 +86,80 @@ pub fn transmissibility(
         }
     }
     out
+}
+
+/// The driving-point response at the handle at one frequency (`havsim_model`'s `impedance`
+/// module: F is the force the handle exerts on the hand-arm, v the handle velocity).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ImpedancePoint {
+    /// The bare hand or the glove.
+    pub glove: Subject,
+    /// Frequency, Hz.
+    pub freq_hz: f64,
+    /// Re Z, N·s/m: the power absorbed per unit handle velocity squared is ½·Re Z.
+    pub z_re: f64,
+    /// Im Z, N·s/m.
+    pub z_im: f64,
+    /// |Z|, N·s/m.
+    pub z_mag: f64,
+    /// arg Z, degrees, in (−180, 180].
+    pub z_phase_deg: f64,
+    /// |F/a|, the apparent mass's modulus, kg.
+    pub apparent_mass_kg: f64,
+}
+
+/// Z and F/a for every model × frequency, in that nesting order (frequencies where a model has
+/// no response are skipped).
+///
+/// ```
+/// let models = havsim::models::load_models(None, &["bare".into()])?;
+/// let rows = havsim::response::impedance(&models, &[1e6]);
+/// // far above every resonance only the handle dampers remain: Z → c1 + c2
+/// assert!((rows[0].z_re - (23.85 + 6.39)).abs() < 0.01);
+/// # Ok::<(), havsim::JobError>(())
+/// ```
+pub fn impedance(models: &[Model], freqs_hz: &[f64]) -> Vec<ImpedancePoint> {
+    let mut out = Vec::with_capacity(models.len() * freqs_hz.len());
+    for model in models {
+        for &f in freqs_hz {
+            let Some(d) = model.driving_point(f) else {
+                continue;
+            };
+            out.push(ImpedancePoint {
+                glove: Subject::of(model),
+                freq_hz: f,
+                z_re: d.impedance.re,
+                z_im: d.impedance.im,
+                z_mag: d.impedance.norm(),
+                z_phase_deg: d.impedance.arg().to_degrees(),
+                apparent_mass_kg: d.apparent_mass.norm(),
+            });
+        }
+    }
+    out
+}
+
+/// One model's comparison with a reference.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReferenceComparison {
+    /// The bare hand or the glove.
+    pub glove: Subject,
+    /// Band by band, and the score.
+    pub comparison: Comparison,
+}
+
+/// Each model against `reference`, band by band (models without a response at a band are left
+/// out).
+pub fn compare(models: &[Model], reference: &ImpedanceReference) -> Vec<ReferenceComparison> {
+    models
+        .iter()
+        .filter_map(|m| {
+            Some(ReferenceComparison {
+                glove: Subject::of(m),
+                comparison: reference.compare(m)?,
+            })
+        })
+        .collect()
 }
 
 #[cfg(test)]

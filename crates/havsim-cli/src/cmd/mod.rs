@@ -5,6 +5,7 @@ pub mod docs;
 pub mod exposure;
 pub mod glove;
 pub mod glove_test;
+pub mod impedance;
 pub mod model;
 pub mod replay;
 pub mod simulate;

@@ -21,23 +21,8 @@ Without --glove: bare and every built-in glove (listed under --glove). More: hav
 pub struct Args {
     #[command(flatten)]
     models: ModelArgs,
-    /// Frequencies in Hz, comma-separated (e.g. 12,145,1250). Overrides the sweep.
-    #[arg(
-        long,
-        value_delimiter = ',',
-        value_name = "F1,F2,...",
-        allow_negative_numbers = true
-    )]
-    freq: Vec<String>,
-    /// Lowest frequency of the logarithmic sweep, Hz.
-    #[arg(long, default_value_t = 2.0)]
-    fmin: f64,
-    /// Highest frequency of the sweep, Hz.
-    #[arg(long, default_value_t = 2000.0)]
-    fmax: f64,
-    /// Number of sweep frequencies.
-    #[arg(long, default_value_t = 301)]
-    points: usize,
+    #[command(flatten)]
+    sweep: SweepArgs,
     /// Sites to report (repeatable): fingers, palm, forearm, glove-fingers, glove-palm.
     /// Default: fingers, palm, forearm.
     #[arg(long = "site", value_name = "SITE")]
@@ -48,6 +33,41 @@ pub struct Args {
     /// Also write the paper's Fig. 4 (one panel per site, one line per glove) to this SVG file.
     #[arg(long, value_name = "FILE.svg")]
     plot: Option<PathBuf>,
+}
+
+/// The frequencies of a frequency-domain command: a list, or a logarithmic sweep.
+#[derive(clap::Args, Debug, Clone)]
+pub struct SweepArgs {
+    /// Frequencies in Hz, comma-separated (e.g. 12,145,1250). Overrides the sweep.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "F1,F2,...",
+        allow_negative_numbers = true
+    )]
+    pub freq: Vec<String>,
+    /// Lowest frequency of the logarithmic sweep, Hz.
+    #[arg(long, default_value_t = 2.0)]
+    pub fmin: f64,
+    /// Highest frequency of the sweep, Hz.
+    #[arg(long, default_value_t = 2000.0)]
+    pub fmax: f64,
+    /// Number of sweep frequencies.
+    #[arg(long, default_value_t = 301)]
+    pub points: usize,
+}
+
+impl SweepArgs {
+    /// The list given, else the sweep.
+    pub fn freqs(&self) -> Result<Vec<f64>> {
+        Ok(if !self.freq.is_empty() {
+            parse_freqs(&self.freq)?
+        } else if (self.fmin, self.fmax, self.points) == (2.0, 2000.0, 301) {
+            default_sweep()
+        } else {
+            log_sweep(self.fmin, self.fmax, self.points)?
+        })
+    }
 }
 
 fn parse_freqs(list: &[String]) -> Result<Vec<f64>> {
@@ -71,14 +91,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         &a.sites,
         models.first().map_or(&[][..], |m| m.default_sites()),
     )?;
-    let explicit = !a.freq.is_empty();
-    let freqs = if explicit {
-        parse_freqs(&a.freq)?
-    } else if (a.fmin, a.fmax, a.points) == (2.0, 2000.0, 301) {
-        default_sweep()
-    } else {
-        log_sweep(a.fmin, a.fmax, a.points)?
-    };
+    let freqs = a.sweep.freqs()?;
     let rows = transmissibility(&models, &sites, &freqs);
     if let Some(path) = &a.plot {
         let svg = fig4_svg(&models, &sites, &rows)?;

@@ -107,6 +107,26 @@ impl Style {
         }
     }
 
+    /// A reference's mean (ISO 10068): grey, solid, square markers.
+    pub fn reference_mean() -> Style {
+        Style {
+            colour: RGBColor(110, 110, 110),
+            dash: None,
+            marker: Marker::Square,
+            hatch: 0,
+        }
+    }
+
+    /// A reference's lower and upper limits: light grey, dotted.
+    pub fn reference_limit() -> Style {
+        Style {
+            colour: RGBColor(150, 150, 150),
+            dash: Some((2, 4)),
+            marker: Marker::None,
+            hatch: 0,
+        }
+    }
+
     /// The handle input (the same for every glove): grey, solid.
     pub fn input() -> Style {
         Style {

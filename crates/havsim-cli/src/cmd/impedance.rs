@@ -1,0 +1,95 @@
+//! `havsim impedance`.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Result, bail};
+use havsim::model::reference::{Axis, ImpedanceReference};
+use havsim::report::response::{impedance_svg, render_impedance};
+use havsim::response::{compare, impedance};
+
+use super::ModelArgs;
+use super::transmissibility::SweepArgs;
+use crate::output::{self, Format};
+
+/// Driving-point mechanical impedance Z = F/v and apparent mass F/a at the handle.
+#[derive(clap::Args, Debug)]
+#[command(after_help = "EXAMPLES:
+  havsim impedance --glove bare --reference iso10068
+  havsim impedance --glove bare --reference iso10068 --plot z.svg
+  havsim impedance --freq 16,31.5,63,125 --format csv > z.csv
+
+F is the force the handle exerts on the hand-arm (through the elements attached to the handle,
+plus the glove masses riding on it), v the handle velocity, both along +z_hh; Re Z >= 0 for a
+passive model and 1/2 Re Z |v|^2 is the power the hand-arm absorbs. With --reference the rows
+are the reference's bands and the score is printed under the table (in JSON: the 'reference'
+object). Without --glove: bare and every built-in glove. More: havsim docs model")]
+pub struct Args {
+    #[command(flatten)]
+    models: ModelArgs,
+    #[command(flatten)]
+    sweep: SweepArgs,
+    /// Compare with a reference: `iso10068` (ISO 10068:2012 mean and range of |Z| and arg Z at
+    /// the one-third-octave bands 10-500 Hz). The table then has one row per band.
+    #[arg(long, value_name = "iso10068")]
+    reference: Option<String>,
+    /// The reference's axis: x, y or z (the built-in bent-arm model is a z_h model).
+    #[arg(long, default_value = "z", value_name = "x|y|z")]
+    axis: String,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    format: Format,
+    /// Also write |Z| and |F/a| against frequency (with the reference's mean and range) to this
+    /// SVG file.
+    #[arg(long, value_name = "FILE.svg")]
+    plot: Option<PathBuf>,
+}
+
+/// The reference a `--reference` value names.
+pub fn reference(name: &str, axis: &str) -> Result<ImpedanceReference> {
+    let axis: Axis = axis.parse().map_err(|e| anyhow::anyhow!("--axis: {e}"))?;
+    match name.trim().to_ascii_lowercase().as_str() {
+        "iso10068" | "iso-10068" | "iso10068:2012" => Ok(ImpedanceReference::iso10068(axis)?),
+        _ => bail!("--reference {name}: unknown reference; the one built in is iso10068"),
+    }
+}
+
+pub fn run(a: Args) -> Result<ExitCode> {
+    if let Some(p) = &a.plot {
+        super::check_plot_path(p)?;
+    }
+    let reference = a
+        .reference
+        .as_deref()
+        .map(|r| reference(r, &a.axis))
+        .transpose()?;
+    if reference.is_some() && !a.sweep.freq.is_empty() {
+        bail!(
+            "--freq with --reference: the comparison is made at the reference's own bands; drop --freq (the plot's line uses --fmin/--fmax/--points)"
+        );
+    }
+    let models = a.models.load()?;
+    let freqs = a.sweep.freqs()?;
+    let rows = impedance(&models, &freqs);
+    let comparisons = reference.as_ref().map(|r| compare(&models, r));
+    if let Some(path) = &a.plot {
+        let svg = impedance_svg(&models, &rows, reference.as_ref())?;
+        output::write_atomic(path, svg.as_bytes())?;
+        eprintln!("havsim: wrote {}", path.display());
+    }
+    let with_reference = reference.as_ref().zip(comparisons.as_deref());
+    let text = render_impedance(&models, &rows, with_reference, a.format.into())?;
+    output::print(&text)?;
+    if a.format == Format::Csv
+        && let Some((r, cs)) = with_reference
+    {
+        eprint!(
+            "{}",
+            havsim::report::response::score_lines(r, cs)
+                .lines()
+                .map(|l| format!("havsim: {l}\n"))
+                .collect::<String>()
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
