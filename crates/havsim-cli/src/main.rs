@@ -36,6 +36,8 @@ enum Command {
     Transmissibility(cmd::transmissibility::Args),
     /// Driving-point impedance Z = F/v and apparent mass at the handle, against ISO 10068.
     Impedance(cmd::impedance::Args),
+    /// Fit model or glove parameters to a measured impedance, apparent mass or transmissibility.
+    Fit(cmd::fit::Args),
     /// The model: coordinates, parameters, natural frequencies, damping ratios.
     Model(cmd::model::Args),
     /// Replay a signal through the model: W_h-weighted vibration at handle, fingers, palm, forearm.
@@ -62,6 +64,7 @@ fn main() -> std::process::ExitCode {
     let result = match cli.command {
         Command::Transmissibility(a) => cmd::transmissibility::run(a),
         Command::Impedance(a) => cmd::impedance::run(a),
+        Command::Fit(a) => cmd::fit::run(a),
         Command::Model(a) => cmd::model::run(a),
         Command::Replay(a) => cmd::replay::run(a),
         Command::Simulate(a) => cmd::simulate::run(a),

@@ -743,7 +743,54 @@ fn parse_site_lists(
 /// `havsim model template` prints for a user to start from.
 pub const BUILTIN_MODEL_TOML: &str = include_str!("../data/bent-arm.toml");
 
+/// The built-in model files by name: the paper's bent-arm model (the default) and its variant
+/// refitted to the ISO 10068 z_h mean impedance (docs/model.md).
+pub const BUILTIN_MODELS: &[(&str, &str)] = &[
+    ("bent-arm", BUILTIN_MODEL_TOML),
+    (
+        "bent-arm-iso10068-z",
+        include_str!("../data/bent-arm-iso10068-z.toml"),
+    ),
+];
+
+/// The text of the built-in model file `name`, if there is one.
+pub fn builtin_model_toml(name: &str) -> Option<&'static str> {
+    BUILTIN_MODELS
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, t)| *t)
+}
+
+/// A model file's text from what a user typed: an existing file's path, else a built-in
+/// model's name. Returns the text and the label errors name it by.
+pub fn model_text(spec: &Path) -> Result<(String, String), ModelError> {
+    let label = spec.display().to_string();
+    if !spec.exists()
+        && let Some(text) = spec.to_str().and_then(builtin_model_toml)
+    {
+        return Ok((text.to_string(), format!("<built-in {label}.toml>")));
+    }
+    if !spec.exists() {
+        let names: Vec<&str> = BUILTIN_MODELS.iter().map(|(n, _)| *n).collect();
+        return Err(ModelError::new(
+            &label,
+            None,
+            format!(
+                "no such model file, and not a built-in model ({})",
+                names.join(", ")
+            ),
+        ));
+    }
+    Ok((read_text(spec)?, label))
+}
+
 impl ModelFile {
+    /// A model file by path, or a built-in model by name ([`model_text`]).
+    pub fn resolve(spec: &Path) -> Result<ModelFile, ModelError> {
+        let (text, label) = model_text(spec)?;
+        ModelFile::parse(&text, &label)
+    }
+
     /// The built-in bent-arm model ([`BUILTIN_MODEL_TOML`]).
     pub fn builtin() -> ModelFile {
         // The embedded file is checked by the crate's tests; failing here is a build defect.

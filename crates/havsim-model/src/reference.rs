@@ -387,6 +387,49 @@ mod tests {
     }
 
     #[test]
+    fn the_refitted_built_in_model_reproduces_its_documented_score() {
+        // docs/model.md, "A bent-arm variant refitted to ISO 10068 z_h"
+        let text = crate::file::builtin_model_toml("bent-arm-iso10068-z").unwrap();
+        let file = crate::ModelFile::parse(text, "refit").unwrap();
+        assert_eq!(file.name, "bent-arm-iso10068-z");
+        let bare = Model::build(&file, None).unwrap();
+        let c = ImpedanceReference::iso10068(Axis::Z)
+            .unwrap()
+            .compare(&bare)
+            .unwrap();
+        assert!((c.rms_db - 0.564).abs() < 0.0005, "{}", c.rms_db);
+        assert!((c.rms_percent - 6.42).abs() < 0.005, "{}", c.rms_percent);
+        assert!(
+            (c.rms_phase_deg - 6.21).abs() < 0.005,
+            "{}",
+            c.rms_phase_deg
+        );
+        assert!(c.outside_modulus.is_empty());
+        // only the seven fitted parameters differ from the paper's, each saying so
+        let paper = crate::ModelFile::builtin();
+        let fitted: Vec<&str> = file
+            .parameters
+            .iter()
+            .filter(|(n, p)| paper.parameters[*n].value != p.value)
+            .map(|(n, p)| {
+                assert!(
+                    p.source.starts_with("fit to iso10068:z ("),
+                    "{n}: {}",
+                    p.source
+                );
+                n.as_str()
+            })
+            .collect();
+        assert_eq!(fitted, ["c1", "c2", "c_w", "k2", "k_w", "m_f", "m_p"]);
+        let networks = |t: &str| t[t.find("\n[bare]").unwrap()..].to_string();
+        assert_eq!(networks(text), networks(crate::file::BUILTIN_MODEL_TOML));
+        for g in crate::BUILTIN_GLOVES {
+            let glove = crate::Glove::builtin(g.name).unwrap();
+            assert!(Model::build(&file, Some(&glove)).is_ok(), "{}", g.name);
+        }
+    }
+
+    #[test]
     fn axis_names_parse() {
         assert_eq!("z".parse::<Axis>().unwrap(), Axis::Z);
         assert_eq!("x_h".parse::<Axis>().unwrap(), Axis::X);

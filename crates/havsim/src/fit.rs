@@ -18,7 +18,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use havsim_model::reference::{Axis, ImpedanceReference};
-use havsim_model::{Glove, Model, ModelFile, ParameterUpdate, Site, Unit};
+use havsim_model::{Glove, Model, ModelFile, ParameterUpdate, Site};
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
 use nalgebra::{Complex, DMatrix, DVector, Dyn, Owned};
 use serde::Serialize;
@@ -420,7 +420,8 @@ pub struct FitResult {
     pub termination: String,
     /// The fitted model.
     pub model: Model,
-    /// The model (or glove) file text with the fitted values, `source = "fit to DATA (date)"`.
+    /// The model (or glove) file text with the fitted values, `source = "fit to DATA (date);
+    /// start VALUE UNIT (its former source)"`.
     pub file_text: String,
 }
 
@@ -735,11 +736,21 @@ pub fn fit(
             at_bound,
             identifiable: half.is_finite() && half < 2f64.ln() && !in_pair,
         });
+        let was = &params[n];
         updates.push(ParameterUpdate {
             name: n.clone(),
             value,
-            unit: unit_of(params, n),
-            source: source.clone(),
+            unit: was.unit,
+            source: format!(
+                "{source}; start {} {}{}",
+                was.value,
+                was.unit.symbol(),
+                if was.source.is_empty() {
+                    String::new()
+                } else {
+                    format!(" ({})", was.source)
+                }
+            ),
         });
     }
     let text_file = match target {
@@ -789,10 +800,6 @@ pub fn fit(
         model,
         file_text,
     })
-}
-
-fn unit_of(params: &BTreeMap<String, havsim_model::Parameter>, name: &str) -> Unit {
-    params[name].unit
 }
 
 /// Moore–Penrose inverse of a symmetric positive semi-definite matrix; directions with a

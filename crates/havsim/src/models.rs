@@ -5,11 +5,11 @@ use std::path::Path;
 use havsim_model::{Glove, Model, ModelError, ModelFile};
 
 /// Builds one model per glove spec (`bare`, a built-in glove name, or a glove file), from the
-/// built-in bent-arm model or from `model_file`. An empty `gloves` means
+/// built-in bent-arm model or from `model_file` (a path, or a built-in model's name). An empty `gloves` means
 /// [`havsim_model::default_gloves`]: the bare hand and every built-in glove.
 pub fn load_models(model_file: Option<&Path>, gloves: &[String]) -> Result<Vec<Model>, ModelError> {
     let file = match model_file {
-        Some(p) => ModelFile::from_path(p)?,
+        Some(p) => ModelFile::resolve(p)?,
         None => ModelFile::builtin(),
     };
     let specs: Vec<String> = if gloves.is_empty() {

@@ -3,6 +3,7 @@
 pub mod batch;
 pub mod docs;
 pub mod exposure;
+pub mod fit;
 pub mod glove;
 pub mod glove_test;
 pub mod impedance;
@@ -20,7 +21,8 @@ pub struct ModelArgs {
     #[arg(long = "glove", value_name = "NAME|FILE", help = glove_help())]
     pub gloves: Vec<String>,
     /// A model file to use instead of the built-in bent-arm model (`havsim model template`
-    /// prints it; `havsim docs model` explains it). Default: the built-in model.
+    /// prints it; `havsim docs model` explains it), or a built-in model's name: bent-arm, or
+    /// bent-arm-iso10068-z (refitted to ISO 10068 z_h). Default: the built-in model.
     #[arg(long = "model", value_name = "FILE")]
     pub model_file: Option<PathBuf>,
 }

@@ -7,7 +7,7 @@
 //! - [`table`]: [`Table`] (aligned text, CSV, Markdown), number formatting ([`sig`]) and the
 //!   escaping each format needs (names come from users).
 //! - [`plot`]: SVG plots (plotters' SVG backend: no system libraries).
-//! - [`model`], [`replay`], [`exposure`], [`response`], [`glove_test`], [`batch`]: one
+//! - [`model`], [`replay`], [`exposure`], [`response`], [`fit`], [`glove_test`], [`batch`]: one
 //!   renderer per job.
 //! - [`html`]: the self-contained HTML report (`report.html`, `replay --report`).
 //! - [`outputs`]: the files a batch writes, as a registry of [`outputs::BatchOutput`]s; a new
@@ -15,6 +15,7 @@
 
 pub mod batch;
 pub mod exposure;
+pub mod fit;
 pub mod glove_test;
 pub mod html;
 pub mod model;
