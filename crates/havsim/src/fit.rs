@@ -281,7 +281,7 @@ impl Data {
                     get("phase")?.unwrap_or(0.0).to_radians(),
                 )
             };
-            if !(value.norm() > 0.0) {
+            if value.norm().is_nan() || value.norm() <= 0.0 {
                 return Err(fit_error(
                     file,
                     Some(line),
@@ -588,7 +588,7 @@ pub fn fit(
             ));
         }
         let p = &params[n];
-        if !(p.value > 0.0) {
+        if p.value.is_nan() || p.value <= 0.0 {
             return Err(fit_error(
                 &p.file,
                 Some(p.line),
