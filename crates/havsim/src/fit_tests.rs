@@ -94,9 +94,10 @@ fn perturbed_parameters_are_recovered_from_noisy_data() {
     let back = ModelFile::parse(&r.file_text, "fitted.toml").unwrap();
     for p in &r.parameters {
         assert_eq!(back.parameters[&p.name].value, p.value);
-        assert_eq!(
-            back.parameters[&p.name].source,
-            "fit to synthetic (2026-01-01)"
+        let src = &back.parameters[&p.name].source;
+        assert!(
+            src.starts_with("fit to synthetic (2026-01-01); start "),
+            "{src}"
         );
     }
     let z = Model::build(&back, None).unwrap().impedance(100.0).unwrap();
