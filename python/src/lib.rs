@@ -102,7 +102,7 @@ fn model_file(model: Option<&Bound<'_, PyAny>>) -> PyResult<ModelFile> {
         None => Ok(ModelFile::builtin()),
         Some(m) => match m.cast::<Model>() {
             Ok(m) => Ok(m.get().file.clone()),
-            Err(_) => Ok(ModelFile::from_path(&m.extract::<PathBuf>()?).map_err(job_err)?),
+            Err(_) => Ok(ModelFile::resolve(&m.extract::<PathBuf>()?).map_err(job_err)?),
         },
     }
 }

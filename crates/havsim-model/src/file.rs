@@ -747,7 +747,44 @@ fn parse_site_lists(
 /// `havsim model template` prints for a user to start from.
 pub const BUILTIN_MODEL_TOML: &str = include_str!("../data/bent-arm.toml");
 
+/// The text of the built-in model file `name`, if there is one.
+/// See [`crate::BUILTIN_MODELS`], the one table of built-in models.
+pub fn builtin_model_toml(name: &str) -> Option<&'static str> {
+    crate::BUILTIN_MODELS
+        .iter()
+        .find(|m| m.name == name)
+        .map(|m| m.toml)
+}
+
+/// A model file's text from what a user typed: an existing file's path, else a built-in
+/// model's name. Returns the text and the label errors name it by.
+pub fn model_text(spec: &Path) -> Result<(String, String), ModelError> {
+    let label = spec.display().to_string();
+    if !spec.exists()
+        && let Some(text) = spec.to_str().and_then(builtin_model_toml)
+    {
+        return Ok((text.to_string(), format!("<built-in {label}.toml>")));
+    }
+    if !spec.exists() {
+        return Err(ModelError::new(
+            &label,
+            None,
+            format!(
+                "no such model file, and not a built-in model ({})",
+                crate::builtin_model_names()
+            ),
+        ));
+    }
+    Ok((read_text(spec)?, label))
+}
+
 impl ModelFile {
+    /// A model file by path, or a built-in model by name ([`model_text`]).
+    pub fn resolve(spec: &Path) -> Result<ModelFile, ModelError> {
+        let (text, label) = model_text(spec)?;
+        ModelFile::parse(&text, &label)
+    }
+
     /// The built-in bent-arm model ([`BUILTIN_MODEL_TOML`]).
     pub fn builtin() -> ModelFile {
         // The embedded file is checked by the crate's tests; failing here is a build defect.
@@ -770,7 +807,7 @@ impl ModelFile {
         let inputs = parse_inputs(file, text, raw.model.inputs)?;
         let axis = match raw.model.axis {
             None => crate::Axis::Z,
-            Some(a) => crate::Axis::parse(a.get_ref()).ok_or_else(|| {
+            Some(a) => a.get_ref().parse::<crate::Axis>().map_err(|_| {
                 ModelError::new(
                     file,
                     Some(line_of(text, a.span().start)),
@@ -920,5 +957,97 @@ mod plain_message_tests {
         assert_eq!(Unit::parse_scaled("g"), Some((Unit::Kilogram, 1e-3)));
         assert_eq!(Unit::parse_scaled("N/m"), Some((Unit::NewtonPerMetre, 1.0)));
         assert_eq!(Unit::parse_scaled("furlong"), None);
+    }
+}
+
+/// A parameter's new value and source, for [`with_parameters`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParameterUpdate {
+    /// The parameter's name in `[parameters]`.
+    pub name: String,
+    /// The new value, in `unit`.
+    pub value: f64,
+    /// Its unit (written as its symbol).
+    pub unit: Unit,
+    /// The new `source`.
+    pub source: String,
+}
+
+/// `text` (a model or glove file) with the `[parameters]` entries of `updates` replaced, every
+/// other byte (comments, order, networks) kept: what `havsim fit` writes.
+pub fn with_parameters(
+    text: &str,
+    file: &str,
+    updates: &[ParameterUpdate],
+) -> Result<String, ModelError> {
+    #[derive(Deserialize)]
+    struct Params {
+        parameters: BTreeMap<String, Spanned<toml::Value>>,
+    }
+    let raw: Params = toml::from_str(text).map_err(|e| toml_error(file, text, e))?;
+    let mut spans = Vec::with_capacity(updates.len());
+    for u in updates {
+        let span = raw
+            .parameters
+            .get(&u.name)
+            .ok_or_else(|| {
+                ModelError::new(
+                    file,
+                    None,
+                    format!("no parameter '{}' in [parameters] to update", u.name),
+                )
+            })?
+            .span();
+        let source = toml::Value::String(u.source.clone()).to_string();
+        spans.push((
+            span,
+            format!(
+                "{{ value = {:e}, unit = \"{}\", source = {source} }}",
+                u.value,
+                u.unit.symbol()
+            ),
+        ));
+    }
+    spans.sort_by_key(|(s, _)| std::cmp::Reverse(s.start));
+    let mut out = text.to_string();
+    for (span, new) in spans {
+        out.replace_range(span, &new);
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod update_tests {
+    use super::*;
+
+    #[test]
+    fn updated_parameters_load_back_and_nothing_else_changes() {
+        let updates = [ParameterUpdate {
+            name: "k2".into(),
+            value: 12345.678,
+            unit: Unit::NewtonPerMetre,
+            source: "fit to \"x.csv\" (2026-01-01)".into(),
+        }];
+        let text = with_parameters(BUILTIN_MODEL_TOML, "b.toml", &updates).unwrap();
+        let m = ModelFile::parse(&text, "b.toml").unwrap();
+        assert_eq!(m.parameters["k2"].value, 12345.678);
+        assert_eq!(m.parameters["k2"].source, "fit to \"x.csv\" (2026-01-01)");
+        let orig = ModelFile::builtin();
+        for (name, p) in &orig.parameters {
+            if name != "k2" {
+                assert_eq!(m.parameters[name].value, p.value, "{name}");
+            }
+        }
+        assert_eq!(m.bare, orig.bare);
+        let e = with_parameters(
+            BUILTIN_MODEL_TOML,
+            "b.toml",
+            &[ParameterUpdate {
+                name: "k99".into(),
+                ..updates[0].clone()
+            }],
+        )
+        .unwrap_err();
+        assert!(e.message.contains("k99"));
     }
 }

@@ -16,12 +16,15 @@
 //! ```
 
 mod assembly;
+mod axis;
 mod error;
 pub mod file;
 mod gloves;
+mod impedance;
 pub mod model_set;
 pub mod modes;
 pub mod paper;
+pub mod reference;
 mod site;
 mod state_space;
 
@@ -30,13 +33,18 @@ use std::collections::BTreeMap;
 use nalgebra::{Complex, DMatrix, DVector};
 
 pub use assembly::{Coordinate, Element, Matrices};
+pub use axis::Axis;
 pub use error::ModelError;
-pub use file::{Glove, MAX_COORDINATES, MAX_FILE_BYTES, ModelFile, Parameter, Unit, read_limited};
+pub use file::{
+    Glove, MAX_COORDINATES, MAX_FILE_BYTES, ModelFile, Parameter, ParameterUpdate, Unit,
+    read_limited, with_parameters,
+};
 pub use gloves::{
     BARE, BUILTIN_GLOVES, BuiltinGlove, builtin_glove, builtin_glove_names, default_gloves,
 };
+pub use impedance::DrivingPoint;
 pub use model_set::{
-    Axis, BUILTIN_MODEL_SET, BUILTIN_MODELS, BuiltinModel, ModelSet, builtin_model_names,
+    BUILTIN_MODEL_SET, BUILTIN_MODELS, BuiltinModel, ModelSet, builtin_model_names,
 };
 pub use modes::Modes;
 pub use site::{MAX_SITE_NAME, MAX_SITE_NAMES, Site};
@@ -65,6 +73,10 @@ pub struct Model {
     default_sites: Vec<Site>,
     /// The handle inputs, in column order of k_in, c_in and B.
     inputs: Vec<String>,
+    /// Masses that ride on the handle (the network's `handle_masses`: glove masses m2, m3), kg.
+    handle_mass_kg: f64,
+    /// The handle axis the model file describes.
+    axis: Axis,
 }
 
 impl Model {
@@ -113,6 +125,7 @@ impl Model {
             glove_file: glove.map(|g| g.file.as_str()),
         };
         let assembled = assembly::assemble(network, &file.inputs, &lookup)?;
+        let handle_mass_kg = impedance::handle_mass(network, &parameters)?;
         if assembled
             .matrices
             .k_in
@@ -141,6 +154,8 @@ impl Model {
             site_order: file.sites.clone(),
             default_sites: file.default_sites.clone(),
             inputs: file.inputs.clone(),
+            handle_mass_kg,
+            axis: file.axis,
         };
         model.check_static_stability(&file.file)?;
         Ok(model)
@@ -165,7 +180,12 @@ impl Model {
         Ok(())
     }
 
-    /// Degrees of freedom.
+    /// The handle axis the model describes (its file's `[model] axis`, else z_h).
+    pub fn axis(&self) -> Axis {
+        self.axis
+    }
+
+    /// Number of degrees of freedom.
     pub fn dof(&self) -> usize {
         self.coordinates.len()
     }

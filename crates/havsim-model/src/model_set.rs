@@ -22,53 +22,7 @@ use std::path::Path;
 use serde::Deserialize;
 
 use crate::file::{BUILTIN_MODEL_TOML, read_text, toml_error};
-use crate::{ModelError, ModelFile, Site};
-
-/// A handle axis of ISO 5349-1's basicentric system.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Axis {
-    /// x_h: along the forearm, through the palm.
-    X,
-    /// y_h: along the handle.
-    Y,
-    /// z_h: along the third metacarpal (the seed model's axis).
-    Z,
-}
-
-impl Axis {
-    /// The three axes in report order.
-    pub const ALL: [Axis; 3] = [Axis::X, Axis::Y, Axis::Z];
-
-    /// `x`, `y` or `z`.
-    pub fn letter(self) -> &'static str {
-        match self {
-            Axis::X => "x",
-            Axis::Y => "y",
-            Axis::Z => "z",
-        }
-    }
-
-    /// `x_h`, `x` (and the same for y, z), as files write it.
-    pub fn parse(text: &str) -> Option<Axis> {
-        match text.trim() {
-            "x_h" | "x" => Some(Axis::X),
-            "y_h" | "y" => Some(Axis::Y),
-            "z_h" | "z" => Some(Axis::Z),
-            _ => None,
-        }
-    }
-
-    /// 0, 1, 2 for x, y, z.
-    pub fn index(self) -> usize {
-        self as usize
-    }
-}
-
-impl std::fmt::Display for Axis {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}_h", self.letter())
-    }
-}
+use crate::{Axis, ModelError, ModelFile, Site};
 
 /// A model shipped with havsim.
 #[derive(Debug, Clone, Copy)]
@@ -81,12 +35,19 @@ pub struct BuiltinModel {
     pub toml: &'static str,
 }
 
-/// Every built-in model. The seed's bent-arm model is the default single-axis model.
+/// Every built-in model, the one table: the seed's bent-arm model (the default single-axis
+/// model), its variant refitted to the ISO 10068 z_h mean, and the x_h and y_h models of the
+/// tri-axial set (docs/model.md).
 pub const BUILTIN_MODELS: &[BuiltinModel] = &[
     BuiltinModel {
         name: "bent-arm",
         axis: Axis::Z,
         toml: BUILTIN_MODEL_TOML,
+    },
+    BuiltinModel {
+        name: "bent-arm-iso10068-z",
+        axis: Axis::Z,
+        toml: include_str!("../data/bent-arm-iso10068-z.toml"),
     },
     BuiltinModel {
         name: "dong2013-xh",
@@ -124,25 +85,6 @@ impl ModelFile {
             Ok(f) => Some(f),
             Err(e) => panic!("the embedded model file {name} is invalid: {e}"),
         }
-    }
-
-    /// A built-in model name, else a model file path.
-    pub fn resolve(spec: &str) -> Result<ModelFile, ModelError> {
-        if let Some(f) = ModelFile::builtin_named(spec) {
-            return Ok(f);
-        }
-        let path = Path::new(spec);
-        if path.exists() {
-            return ModelFile::from_path(path);
-        }
-        Err(ModelError::new(
-            spec,
-            None,
-            format!(
-                "no such model: not a built-in model ({}) and no file of that name",
-                builtin_model_names()
-            ),
-        ))
     }
 }
 
@@ -417,6 +359,12 @@ mod tests {
                         "{name} {site} at {freq} Hz: {got} vs {want}"
                     );
                 }
+                // havsim's driving-point impedance (assembled from the file) is the same.
+                let assembled = model.impedance(freq).unwrap();
+                assert!(
+                    (assembled - z).norm() < 1e-9 * z.norm(),
+                    "{name} at {freq} Hz: Z {assembled} vs {z} by hand"
+                );
                 assert!(
                     (lower[b]..=upper[b]).contains(&z.norm()),
                     "{name}: |Z| = {} N s/m at {freq} Hz, ISO range {}..{}",
@@ -425,6 +373,35 @@ mod tests {
                     upper[b]
                 );
             }
+        }
+    }
+
+    /// Every built-in model against the ISO 10068 reference of its own axis: the scores
+    /// docs/model.md publishes.
+    #[test]
+    fn every_builtin_model_scores_as_documented_against_its_axis() {
+        let documented = [
+            ("bent-arm", 55.5, 46.8, 11),
+            ("bent-arm-iso10068-z", 6.42, 6.21, 0),
+            ("dong2013-xh", 9.24, 2.86, 0),
+            ("dong-topology-yh-fit", 4.24, 2.18, 0),
+        ];
+        assert_eq!(documented.len(), BUILTIN_MODELS.len());
+        for (name, pct, phase, outside) in documented {
+            let model = Model::build(&ModelFile::builtin_named(name).unwrap(), None).unwrap();
+            let reference = crate::reference::ImpedanceReference::iso10068(model.axis()).unwrap();
+            let c = reference.compare(&model).unwrap();
+            assert!(
+                (c.rms_percent / pct - 1.0).abs() < 0.005, // the three digits the docs print
+                "{name}: {} %",
+                c.rms_percent
+            );
+            assert!(
+                (c.rms_phase_deg / phase - 1.0).abs() < 0.005,
+                "{name}: {} deg",
+                c.rms_phase_deg
+            );
+            assert_eq!(c.outside_modulus.len(), outside, "{name}");
         }
     }
 

@@ -3,8 +3,10 @@
 pub mod batch;
 pub mod docs;
 pub mod exposure;
+pub mod fit;
 pub mod glove;
 pub mod glove_test;
+pub mod impedance;
 pub mod merge;
 pub mod model;
 pub mod replay;
@@ -20,8 +22,9 @@ pub struct ModelArgs {
     #[arg(long = "glove", value_name = "NAME|FILE", help = glove_help())]
     pub gloves: Vec<String>,
     /// A model file to use instead of the built-in bent-arm model (`havsim model template`
-    /// prints it; `havsim docs model` explains it), or a built-in model's name (`bent-arm`,
-    /// `dong2013-xh` for x_h, `dong-topology-yh-fit` for y_h). Default: the built-in bent-arm.
+    /// prints it; `havsim docs model` explains it), or a built-in model's name: `bent-arm`,
+    /// `bent-arm-iso10068-z` (refitted to ISO 10068 z_h), `dong2013-xh` (x_h),
+    /// `dong-topology-yh-fit` (y_h). Default: the built-in bent-arm model.
     #[arg(long = "model", value_name = "FILE")]
     pub model_file: Option<PathBuf>,
 }
