@@ -244,6 +244,7 @@ fn run_on_current_pool(
                 daily_hours: Some(tool.duration_h),
                 parallel: false,
                 plans: Some(plans.clone()),
+                engine: crate::spectral::Engine::Time,
             };
             // a synthetic tool is generated twice (calibration, then replay): refuse an absurd
             // one before generating anything

@@ -35,6 +35,7 @@ pub mod report;
 pub mod response;
 pub mod scenario;
 pub mod simulate;
+pub mod spectral;
 
 pub use error::{Hint, JobError};
 pub use identity::{A8From, Place, Subject};

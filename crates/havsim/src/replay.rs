@@ -20,6 +20,7 @@ pub use crate::pipeline::{
     BLOCK_FRAMES, MAX_PREROLL_FRAMES, MAX_ROWS, MAX_WORK, PREROLL_S, check_work,
 };
 use crate::pipeline::{Block, Pipeline, Rows, Setup, Sink, push_warning};
+use crate::spectral::{Engine, ModalResponse, Quadrature, Welch};
 
 /// What a replay computes.
 #[derive(Debug, Clone)]
@@ -40,6 +41,9 @@ pub struct ReplayOptions {
     /// A planner shared between replays: a batch plans each model once per sample rate
     /// (planning costs milliseconds per model; plans are keyed by the models' content).
     pub plans: Option<std::sync::Arc<havsim_sim::Planner>>,
+    /// The engine for the body sites: time-domain (every metric) or spectral (a_w and a_bl
+    /// only; see [`crate::spectral`]). The handle is metered in the time domain either way.
+    pub engine: Engine,
 }
 
 impl Default for ReplayOptions {
@@ -52,6 +56,7 @@ impl Default for ReplayOptions {
             daily_hours: None,
             parallel: true,
             plans: None,
+            engine: Engine::Time,
         }
     }
 }
@@ -202,6 +207,53 @@ impl Sink for Meters {
     }
 }
 
+/// The spectral engine's sink: the handle meters as for the time-domain engine, and the drive
+/// axis's power spectrum (after the pre-roll and the settling time). A recording with a DC
+/// offset (the one the pipeline pre-rolls) has its first evaluated block's mean removed: the
+/// zero-padded ends would turn the offset into steps. Without one nothing is removed: taking
+/// out a block mean of a zero-mean record would itself make steps of that mean.
+struct SpectralSink {
+    meters: Meters,
+    welch: Welch,
+    skip: usize,
+    remove_offset: bool,
+    offset: Option<f64>,
+    scratch: Vec<f64>,
+}
+
+impl Sink for SpectralSink {
+    fn take(&mut self, b: &Block) -> Result<(), JobError> {
+        self.meters.take(b)?;
+        if b.preroll {
+            return Ok(());
+        }
+        let x = b.drive();
+        let drop = self.skip.min(x.len());
+        self.skip -= drop;
+        let x = &x[drop..];
+        if x.is_empty() {
+            return Ok(());
+        }
+        if !self.remove_offset {
+            self.welch.push(x);
+            return Ok(());
+        }
+        let offset = *self
+            .offset
+            .get_or_insert_with(|| x.iter().sum::<f64>() / x.len() as f64);
+        self.scratch.clear();
+        self.scratch.extend(x.iter().map(|v| v - offset));
+        self.welch.push(&self.scratch);
+        Ok(())
+    }
+}
+
+/// Above this MTVV / a_w at the handle (the loudest 1 s running r.m.s. against the whole
+/// record's) a recording is called non-stationary: ISO 2631-1 clause 6.3.3 takes the same
+/// ratio, with 1.5, as the sign that the basic r.m.s. misses transients. The synthetic
+/// profiles and shipped recordings are at or below 1.13 (docs/spectral.md).
+pub const NONSTATIONARY_MTVV_RATIO: f64 = 1.3;
+
 /// The source's warnings, and one when an axis factor is given for a three-axis signal.
 fn source_warnings(info: &SignalInfo) -> Vec<String> {
     let mut warnings: Vec<String> = info.warnings.iter().map(|w| w.to_string()).collect();
@@ -245,24 +297,49 @@ pub fn replay(
         integrator: opts.integrator,
         plans: opts.plans.as_deref(),
     };
-    let mut pipe = Pipeline::open(source, models, setup, warnings)?;
+    let spectral = opts.engine == Engine::Spectral;
+    // the spectral engine simulates nothing: the pipeline reads and meters the handle only
+    let simulated: &[Model] = if spectral { &[] } else { models };
+    let mut pipe = Pipeline::open(source, simulated, setup, warnings)?;
     let fs = pipe.info.sample_rate_hz;
     let meter_settle_s = opts.settle_s + pipe.preroll_s();
-    let mut meters = Meters::new(
+    let rows = if spectral {
+        crate::pipeline::Rows::new(models, &opts.sites, &mut pipe.warnings)?
+    } else {
+        pipe.rows.clone()
+    };
+    let meters = Meters::new(
         pipe.rows.rows.len(),
         pipe.other_axes.len(),
         fs,
         meter_settle_s,
         opts.bands,
     )?;
-    if opts.parallel {
-        meters = pipe.run_parallel(meters)?;
+    let (meters, welch) = if spectral {
+        let mut sink = SpectralSink {
+            meters,
+            welch: Welch::new(fs, pipe.info.frames),
+            skip: (opts.settle_s * fs).round() as usize,
+            remove_offset: pipe.preroll > 0,
+            offset: None,
+            scratch: Vec::with_capacity(crate::pipeline::BLOCK_FRAMES),
+        };
+        if opts.parallel {
+            sink = pipe.run_parallel(sink)?;
+        } else {
+            pipe.run_serial(&mut sink)?;
+        }
+        (sink.meters, Some(sink.welch))
+    } else if opts.parallel {
+        (pipe.run_parallel(meters)?, None)
     } else {
+        let mut meters = meters;
         pipe.run_serial(&mut meters)?;
-    }
+        (meters, None)
+    };
     let report = pipe.finish()?;
-    let metrics = meters.bank.finish();
-    let handle = &metrics[0];
+    let mut metrics = meters.bank.finish();
+    let handle = metrics[0].clone();
     let info = &pipe.info;
     if handle.samples == 0 {
         return Err(JobError::NothingToEvaluate {
@@ -271,6 +348,17 @@ pub fn replay(
             settle_s: opts.settle_s,
         });
     }
+    if let Some(welch) = welch {
+        spectral_rows(
+            models,
+            &rows,
+            welch,
+            &handle,
+            &mut metrics,
+            &mut pipe.warnings,
+        );
+    }
+    let handle = &handle;
     let mut warnings = std::mem::take(&mut pipe.warnings);
     check_evaluated_duration(
         handle.samples as f64 / fs,
@@ -303,20 +391,77 @@ pub fn replay(
     let signal = summarize(&handle_axes, &report, opts.settle_s, warnings);
     let results = site_results(
         models,
-        &pipe.rows,
+        &rows,
         &metrics,
         signal.a_hv,
         silent,
         opts.daily_hours,
     );
-    check_finite(&results)?;
+    check_finite(&results, spectral)?;
     Ok(ReplayResult {
         signal,
         daily_hours: opts.daily_hours,
-        integrator: opts.integrator.to_string(),
+        integrator: if spectral {
+            Engine::Spectral.to_string()
+        } else {
+            opts.integrator.to_string()
+        },
         results,
-        note: MODEL_ESTIMATE_NOTE.to_string(),
+        note: if spectral {
+            format!("{MODEL_ESTIMATE_NOTE} {SPECTRAL_NOTE}")
+        } else {
+            MODEL_ESTIMATE_NOTE.to_string()
+        },
     })
+}
+
+/// What the spectral engine's rows are, printed with them.
+pub const SPECTRAL_NOTE: &str = "Spectral engine: body-site a_w and a_bl from the handle's power spectrum and each model's transmissibility (for stationary signals; its agreement with the time-domain engine, and where it falls short, is in the spectral documentation); MTVV and crest factor at body sites are time-domain only (n/a); the handle row is metered in the time domain.";
+
+/// The body-site metrics of the spectral engine, appended to `metrics` in row order, and the
+/// warning for a non-stationary recording.
+fn spectral_rows(
+    models: &[Model],
+    rows: &crate::pipeline::Rows,
+    welch: Welch,
+    handle: &SiteMetrics,
+    metrics: &mut Vec<SiteMetrics>,
+    warnings: &mut Vec<String>,
+) {
+    let ratio = handle.mtvv_ratio();
+    if ratio > NONSTATIONARY_MTVV_RATIO {
+        push_warning(
+            format!(
+                "the recording is not stationary (loudest 1 s running r.m.s. {ratio:.2} x the whole record's, above {NONSTATIONARY_MTVV_RATIO}): the spectral engine's body-site values are the record's average, but the time-domain engine is the reference for such signals"
+            ),
+            warnings,
+        );
+    }
+    let quad = Quadrature::new(&welch.finish(), &W_H);
+    for (i, sites) in &rows.per_model {
+        let response = ModalResponse::new(&models[*i], sites);
+        if !response.is_modal() {
+            push_warning(
+                format!(
+                    "the {} model has no usable modal form: the spectral engine solves it at every frequency node instead (slower, same accuracy)",
+                    models[*i].name
+                ),
+                warnings,
+            );
+        }
+        let mut out = vec![[0.0; 2]; sites.len()];
+        quad.site_mean_squares(&response, &mut out);
+        metrics.extend(out.iter().map(|&[w, bl]| SiteMetrics {
+            a_w_rms: w.sqrt(),
+            a_bl_rms: bl.sqrt(),
+            mtvv: f64::NAN,
+            peak_w: f64::NAN,
+            crest_factor: f64::NAN,
+            duration_s: handle.duration_s,
+            samples: handle.samples,
+            bands: Vec::new(),
+        }));
+    }
 }
 
 /// The handle's axes as metered: the drive axis's and the other axes' W_h-weighted r.m.s.
@@ -518,12 +663,14 @@ fn check_evaluated_duration(
 
 /// A result that is not a finite number is an error for the run, never a number ("-" in a
 /// table would look like "not applicable"). Ratios of a silent handle are NaN by design.
-fn check_finite(results: &[SiteResult]) -> Result<(), JobError> {
+/// With `spectral`, body sites have no MTVV (NaN by design: not computed).
+fn check_finite(results: &[SiteResult], spectral: bool) -> Result<(), JobError> {
     for r in results {
+        let time_only = spectral && r.site != Place::Handle;
         let values = [
             ("a_w", r.a_w_rms),
             ("a_bl", r.a_bl_rms),
-            ("MTVV", r.mtvv),
+            ("MTVV", if time_only { 0.0 } else { r.mtvv }),
             ("A(8)", r.a8.unwrap_or(0.0)),
         ];
         if let Some(&(what, value)) = values.iter().find(|(_, v)| !v.is_finite()) {

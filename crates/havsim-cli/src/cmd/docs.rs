@@ -49,6 +49,11 @@ pub const TOPICS: &[(&str, &str, &str)] = &[
         include_str!("../../../../docs/simulation.md"),
     ),
     (
+        "spectral",
+        "the spectral engine: a_w from the power spectrum, its accuracy",
+        include_str!("../../../../docs/spectral.md"),
+    ),
+    (
         "performance",
         "speed and memory, and how they were measured",
         include_str!("../../../../docs/performance.md"),

@@ -101,6 +101,11 @@ pub fn parse_integrator(s: &str) -> Result<havsim::sim::Integrator, String> {
         .map_err(|e| e.to_string())
 }
 
+/// `time` or `spectral`, for clap.
+pub fn parse_engine(s: &str) -> Result<havsim::spectral::Engine, String> {
+    s.parse::<havsim::spectral::Engine>()
+}
+
 /// Prints the signal's notes and warnings to stderr, where they do not mix with results.
 pub fn report_warnings(notes: &[String], warnings: &[String]) {
     for n in notes {

@@ -7,7 +7,7 @@ use anyhow::{Context, Result};
 use havsim::replay::{ReplayOptions, replay};
 use havsim::report::replay::{band_table, render, spectra_plot};
 
-use super::{ModelArgs, SignalArgs, parse_integrator, parse_sites, report_warnings};
+use super::{ModelArgs, SignalArgs, parse_engine, parse_integrator, parse_sites, report_warnings};
 use crate::output::{self, Format};
 
 /// Replay a recorded or synthetic signal through the hand-arm model, bare and gloved, and report
@@ -18,6 +18,7 @@ use crate::output::{self, Format};
   havsim replay logger.csv --units g --glove bare --format csv > grinder.csv
   havsim replay signals/hammer-drill.wav --glove air-bladder --bands --plot spectra.svg
   havsim replay signals/grinder.wav --daily-hours 2 --report grinder.html
+  havsim replay signals/hammer-drill.wav --engine spectral
 
 Without --glove: bare and every built-in glove (listed under --glove). Without --daily-hours:
 no A(8). More: havsim docs signals, havsim docs outputs")]
@@ -40,6 +41,12 @@ pub struct Args {
     /// exact or dopri5 (the ode_solvers reference; slow).
     #[arg(long, default_value = "exact", value_parser = parse_integrator)]
     integrator: havsim::sim::Integrator,
+    /// time: simulate every model in the time domain (every metric). spectral: a_w and a_bl at
+    /// the body sites from the handle's power spectrum and each model's transmissibility, for
+    /// stationary signals (fast; MTVV and crest factor at body sites are n/a, no bands or
+    /// plots). The handle row is time-domain either way. See `havsim docs spectral`.
+    #[arg(long, default_value = "time", value_parser = parse_engine)]
+    engine: havsim::spectral::Engine,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
@@ -77,6 +84,13 @@ pub fn run(a: Args) -> Result<ExitCode> {
         }
         havsim::signal::write::check_writable(p)?;
     }
+    if a.engine == havsim::spectral::Engine::Spectral
+        && (a.bands || a.plot.is_some() || a.report.is_some())
+    {
+        anyhow::bail!(
+            "--engine spectral computes a_w and a_bl only; band spectra at the body sites (--bands, --plot, --report) need --engine time"
+        );
+    }
     let models = a.models.load()?;
     let sites = parse_sites(
         &a.sites,
@@ -91,6 +105,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         daily_hours: a.daily_hours,
         parallel: true,
         plans: None,
+        engine: a.engine,
     };
     let r = replay(&mut src, &models, &opts)
         .with_context(|| format!("replaying {}", a.signal.display()))?;

@@ -131,9 +131,16 @@ pub fn render(r: &ReplayResult, format: Format) -> Result<String, ReportError> {
             row.site.to_string(),
             num(row.a_w_rms, 4),
             num(row.a_bl_rms, 4),
-            num(row.mtvv, 4),
+            // NaN only from the spectral engine, which does not compute them
+            if !csv && row.mtvv.is_nan() {
+                "n/a".into()
+            } else {
+                num(row.mtvv, 4)
+            },
             if csv {
                 num(row.crest_factor, 3)
+            } else if row.crest_factor.is_nan() && row.mtvv.is_nan() {
+                "n/a".into()
             } else if row.crest_factor.is_finite() {
                 format!("{:.2}", row.crest_factor)
             } else {
