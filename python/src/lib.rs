@@ -329,6 +329,7 @@ fn replay(
         daily_hours,
         parallel: true,
         plans: None,
+        engine: havsim::spectral::Engine::Time,
     };
     let r = run_replay(py, x, &read, &models, &opts)?;
     let json = havsim::report::replay::render(&r, Format::Json).map_err(report_err)?;

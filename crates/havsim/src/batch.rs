@@ -274,6 +274,7 @@ pub(crate) fn run_tasks(
                 daily_hours: Some(tool.duration_h),
                 parallel: false,
                 plans: Some(plans.clone()),
+                engine: crate::spectral::Engine::Time,
             };
             // a synthetic tool is generated twice (calibration, then replay): refuse an absurd
             // one before generating anything

@@ -40,6 +40,7 @@ pub mod response;
 pub mod scenario;
 pub mod shard;
 pub mod simulate;
+pub mod spectral;
 pub mod triaxial;
 
 pub use error::{Hint, JobError};
