@@ -122,7 +122,7 @@ fn a_set_file_names_models_relative_to_itself() {
     std::fs::write(dir.path().join("sets/my-z.toml"), &z.stdout).unwrap();
     std::fs::write(
         dir.path().join("sets/mine.toml"),
-        "[model_set]\nname = \"mine\"\n[axes]\nx = \"dong2013-xh\"\ny = \"dong2013-xh\"\nz = \"my-z.toml\"\n",
+        "[model_set]\nname = \"mine\"\n[axes]\nx = \"dong2013-xh\"\ny = \"dong-topology-yh-fit\"\nz = \"my-z.toml\"\n",
     )
     .unwrap();
     let j = json_of(
@@ -139,7 +139,7 @@ fn a_set_file_names_models_relative_to_itself() {
         ],
     );
     assert_eq!(j["model_set"], "mine");
-    assert_eq!(j["axis_models"][1], "dong2013-xh");
+    assert_eq!(j["axis_models"][1], "dong-topology-yh-fit");
 }
 
 #[test]

@@ -194,6 +194,19 @@ impl ModelSet {
         let of = |m: &ModelFile| -> BTreeSet<String> {
             m.default_sites.iter().map(|s| s.to_string()).collect()
         };
+        for axis in Axis::ALL {
+            let declared = self.axes[axis.index()].axis;
+            if declared != axis {
+                return Err(ModelError::new(
+                    &self.file,
+                    None,
+                    format!(
+                        "the {axis} slot names '{}', which declares itself a {declared} model ([model] axis): name a {axis} model there, or set its axis",
+                        self.specs[axis.index()]
+                    ),
+                ));
+            }
+        }
         let z = of(&self.axes[2]);
         for axis in [Axis::X, Axis::Y] {
             let a = of(&self.axes[axis.index()]);
@@ -407,8 +420,11 @@ mod tests {
 
     #[test]
     fn a_set_whose_axes_have_different_sites_is_refused() {
-        let text = "[model_set]\nname = \"odd\"\n[axes]\nx = \"dong2013-xh\"\ny = \"dong2013-xh\"\nz = \"bent-arm\"\n";
+        let text = "[model_set]\nname = \"odd\"\n[axes]\nx = \"dong2013-xh\"\ny = \"dong-topology-yh-fit\"\nz = \"bent-arm\"\n";
         assert!(ModelSet::parse(text, "odd.toml", None).is_ok());
+        let swapped = "[model_set]\nname = \"swap\"\n[axes]\nx = \"bent-arm\"\ny = \"dong2013-xh\"\nz = \"dong-topology-yh-fit\"\n";
+        let e = ModelSet::parse(swapped, "swap.toml", None).unwrap_err();
+        assert!(e.message.contains("declares itself a z_h model"), "{e}");
         let dir = std::env::temp_dir().join(format!("havsim-set-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let two_sites = ModelFile::builtin_named("dong2013-xh")
@@ -420,10 +436,10 @@ mod tests {
             })
             .unwrap();
         std::fs::write(dir.join("two.toml"), two_sites).unwrap();
-        let text = "[model_set]\nname = \"odd\"\n[axes]\nx = \"two.toml\"\ny = \"dong2013-xh\"\nz = \"bent-arm\"\n";
+        let text = "[model_set]\nname = \"odd\"\n[axes]\nx = \"two.toml\"\ny = \"dong-topology-yh-fit\"\nz = \"bent-arm\"\n";
         let e = ModelSet::parse(text, "odd.toml", Some(&dir)).unwrap_err();
         assert!(e.message.contains("same default sites"), "{e}");
-        let missing = "[model_set]\nname = \"odd\"\n[axes]\nx = \"nope.toml\"\ny = \"dong2013-xh\"\nz = \"bent-arm\"\n";
+        let missing = "[model_set]\nname = \"odd\"\n[axes]\nx = \"nope.toml\"\ny = \"dong-topology-yh-fit\"\nz = \"bent-arm\"\n";
         let e = ModelSet::parse(missing, "odd.toml", Some(&dir)).unwrap_err();
         assert!(e.message.contains("does not exist"), "{e}");
         let _ = std::fs::remove_dir_all(&dir);

@@ -13,7 +13,7 @@ use havsim_sim::{Integrator, MultiSimulator, Simulator};
 use crate::JobError;
 use havsim_sim::Planner;
 
-/// Seconds of pre-roll (the first frame held constant) before a recording with a DC offset:
+/// Seconds of pre-roll (the first block's offset held constant) before a recording with a DC offset:
 /// the slowest decay of model and filters is ~0.07 s, so after 1 s what is left of the
 /// start-up step is below 1e-6 of it.
 pub const PREROLL_S: f64 = 1.0;
@@ -237,7 +237,7 @@ fn simulate_second(second: &mut Option<Second>, b: &mut Block) {
 pub(crate) struct Block {
     /// Frames in this block.
     pub n: usize,
-    /// Whether these frames are pre-roll (the first frame held), not part of the signal.
+    /// Whether these frames are pre-roll (the first block's offset held), not part of the signal.
     pub preroll: bool,
     /// Simulated rows.
     pub rows: usize,
@@ -284,7 +284,7 @@ struct Producer<'a> {
     other_axes: Vec<usize>,
     /// Frames of pre-roll still to send (see [`PREROLL_S`]).
     preroll_left: usize,
-    /// Per channel, the value the pre-roll holds: the first frame, m/s².
+    /// Per channel, the value the pre-roll holds: the first block's offset, m/s².
     start: Vec<f64>,
     /// The first block, read ahead to learn the first frame, not yet sent.
     stashed: Option<usize>,
@@ -329,6 +329,26 @@ impl Producer<'_> {
         }
         Ok(true)
     }
+}
+
+/// Per channel, the offset of the first block `frames[..n * ch]`: its Hann-weighted mean, the
+/// steady value the pre-roll holds. A first frame held instead would also hold that frame's
+/// vibration, and the signal would step away from it at t = 0; a plain mean leaks a fraction of
+/// a tone's amplitude that depends on where its last cycle ends, the Hann weights almost none.
+fn first_block_offsets(frames: &[f64], n: usize, ch: usize) -> Vec<f64> {
+    let w = |k: usize| {
+        let x = std::f64::consts::TAU * (k as f64 + 0.5) / n.max(1) as f64;
+        0.5 - 0.5 * x.cos()
+    };
+    let total: f64 = (0..n).map(w).sum();
+    (0..ch)
+        .map(|c| {
+            if n == 0 {
+                return 0.0;
+            }
+            (0..n).map(|k| w(k) * frames[k * ch + c]).sum::<f64>() / total
+        })
+        .collect()
 }
 
 /// Pre-roll frames for a signal whose first block is `frames[..n * ch]`: [`PREROLL_S`] when
@@ -385,9 +405,10 @@ impl<'a> Pipeline<'a> {
     /// work. `warnings` are those the caller has so far (the source's first).
     ///
     /// A recording with a DC offset would hit model and filters, which start from rest, with a
-    /// step. Then they first run on the first frame held constant (the pre-roll), as scipy's
-    /// lfilter_zi·x[0] does, and start in that steady state with no step at t = 0; sinks skip
-    /// the pre-roll. Recordings without an offset start from rest.
+    /// step. Then they first run on the first block's offset (its Hann-weighted mean) held constant (the pre-roll) and
+    /// start in the offset's steady state; the signal's own vibration then starts at t = 0 as
+    /// it would from rest without the offset. Sinks skip the pre-roll. Recordings without an
+    /// offset start from rest.
     pub fn open(
         source: &'a mut dyn SignalSource,
         models: &[Model],
@@ -425,7 +446,7 @@ impl<'a> Pipeline<'a> {
             check_work(&info.source, n as f64 + preroll as f64, rows.states(models))?;
         }
         let producer = Producer {
-            start: frames[..ch].to_vec(),
+            start: first_block_offsets(&frames, first_n, ch),
             source,
             engine,
             second,

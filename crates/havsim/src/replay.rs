@@ -416,7 +416,7 @@ pub fn replay(
 }
 
 /// What the spectral engine's rows are, printed with them.
-pub const SPECTRAL_NOTE: &str = "Spectral engine (experimental): body-site a_w and a_bl from the handle's power spectrum and each model's transmissibility, for stationary signals. Measured against the time-domain engine: within 0.5 % for broadband tools, but strongly tonal records (grinders, chainsaws) read high, by up to 1.4 % at the forearm in 10 s records (less in longer ones), and the ISO 10819 H spectrum by up to 7.6 % at the forearm in 60 s: use the time-domain engine for figures that matter (details in the spectral documentation); MTVV and crest factor at body sites are time-domain only (n/a); the handle row is metered in the time domain.";
+pub const SPECTRAL_NOTE: &str = "Spectral engine (experimental): body-site a_w and a_bl from the handle's power spectrum and each model's transmissibility, for stationary signals. Measured against the time-domain engine: within 0.5 % for broadband tools, but strongly tonal records (grinders, chainsaws) read high, by up to 2.6 % at the forearm in 10 s records (less in longer ones), and the ISO 10819 H spectrum by up to 7.6 % at the forearm in 60 s: use the time-domain engine for figures that matter (details in the spectral documentation); MTVV and crest factor at body sites are time-domain only (n/a); the handle row is metered in the time domain.";
 
 /// The body-site metrics of the spectral engine, appended to `metrics` in row order, and the
 /// warning for a non-stationary recording.
@@ -961,6 +961,38 @@ mod tests {
             (rb.signal.duration_s - 10.0).abs() < 1e-9,
             "the pre-roll is not part of the signal"
         );
+    }
+
+    #[test]
+    fn regression_offset_with_a_first_sample_at_a_peak_does_not_inflate_a_w() {
+        // A logger records 1 g of gravity and starts at an arbitrary phase: here at the peak of
+        // a strong 3 Hz sway and a 125 Hz tone. The pre-roll held the first frame (offset plus
+        // those peaks) and the signal then moved away from it: the handle read 33 % high in a
+        // review's grinder file. It now holds the first block's (Hann-weighted) mean.
+        let models = load_models(None, &["bare".into()]).unwrap();
+        let n = (10.0 * FS) as usize;
+        let clean: Vec<f64> = (0..n)
+            .map(|k| {
+                let t = k as f64 / FS;
+                let w = 2.0 * std::f64::consts::PI * t;
+                30.0 * (3.0 * w).cos() + 4.0 * (125.0 * w).cos()
+            })
+            .collect();
+        let offset: Vec<f64> = clean.iter().map(|x| x + 9.80665).collect();
+        let mut a = MemorySource::mono("clean", FS, "z", clean).unwrap();
+        let mut b = MemorySource::mono("offset", FS, "z", offset).unwrap();
+        let ra = replay(&mut a, &models, &ReplayOptions::default()).unwrap();
+        let rb = replay(&mut b, &models, &ReplayOptions::default()).unwrap();
+        for (x, y) in ra.results.iter().zip(&rb.results) {
+            for (what, p, q) in [("a_w", x.a_w_rms, y.a_w_rms), ("mtvv", x.mtvv, y.mtvv)] {
+                assert!(
+                    (q / p - 1.0).abs() < 0.005,
+                    "{} {} {what}: {q} with the offset vs {p}",
+                    x.glove,
+                    x.site
+                );
+            }
+        }
     }
 
     #[test]

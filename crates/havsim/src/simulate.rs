@@ -136,7 +136,7 @@ mod tests {
     fn regression_simulate_starts_like_replay_on_a_dc_offset() {
         // 10 m/s² DC + 4 m/s² at 80 Hz: simulate started model and filters from rest, so the
         // DC step rang through the fingers' output in the first 0.1 s (peaking at 13.4 m/s²);
-        // replay pre-rolls the first frame. Now both do: by superposition the offset adds a
+        // replay pre-rolls the first block's offset. Now both do: by superposition the offset adds a
         // constant to the output from the first sample on, and the rest is the clean sine's.
         let clean: Vec<f64> = (0..(3.0 * FS) as usize)
             .map(|k| 4.0 * (2.0 * std::f64::consts::PI * 80.0 * k as f64 / FS).sin())
