@@ -135,17 +135,26 @@ def test_the_interpreter_runs_other_threads_during_a_simulation():
 
 
 def test_ctrl_c_stops_a_long_replay():
-    # KeyboardInterrupt (SIGINT, as Ctrl-C in a notebook) is checked between blocks
-    import _thread
+    # KeyboardInterrupt (as Ctrl-C in a notebook) is checked between blocks. The signal comes
+    # from the kernel (an interval timer), as Ctrl-C's SIGINT does: a Python timer thread would
+    # need the GIL to interrupt, and can lose it to the replay's blocks on a busy machine.
+    import signal
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
 
     x = multisine(20_000.0, 600.0, [(80.0, 4.0, 0.0)])
-    timer = threading.Timer(0.05, _thread.interrupt_main)
-    timer.start()
-    t0 = time.perf_counter()
-    with pytest.raises(KeyboardInterrupt):
-        havsim.replay(x, 20_000.0)
-    timer.join()
-    assert time.perf_counter() - t0 < 3.0  # a 600 s replay of three models takes ~4 s
+    previous = signal.signal(signal.SIGALRM, interrupt)
+    try:
+        signal.setitimer(signal.ITIMER_REAL, 0.05)
+        t0 = time.perf_counter()
+        with pytest.raises(KeyboardInterrupt):
+            havsim.replay(x, 20_000.0)
+        elapsed = time.perf_counter() - t0
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+    assert elapsed < 0.3  # the whole 600 s replay of three models takes 0.5 s or more
 
 
 def test_tools_must_be_name_value_hours_tuples():
