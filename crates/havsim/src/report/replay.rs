@@ -185,16 +185,22 @@ pub fn render(r: &ReplayResult, format: Format) -> Result<String, ReportError> {
     if let Some(axes) = axes_text(s) {
         out.push_str(&format!("handle axes: {axes}\n"));
     }
-    if let Some(h) = r.daily_hours {
-        out.push_str(&format!(
-            "daily exposure {h} h: A(8) = {} m/s2 at the handle (compliance value)\n",
-            sig(havsim_iso::exposure::partial_exposure(s.a_hv, h), 3)
-        ));
-    }
+    out.push_str(&handle_a8_line(s.a_hv, r.daily_hours));
     out.push('\n');
     out.push_str(&t.render(format));
     out.push_str(&format!("\n{}\n{A8_FROM_NOTE}\n", r.note));
     Ok(out)
+}
+
+/// The header line with the handle's A(8) (the compliance value) for a daily duration, or
+/// nothing without one.
+pub fn handle_a8_line(a_hv: f64, daily_hours: Option<f64>) -> String {
+    daily_hours.map_or_else(String::new, |h| {
+        format!(
+            "daily exposure {h} h: A(8) = {} m/s2 at the handle (compliance value)\n",
+            sig(havsim_iso::exposure::partial_exposure(a_hv, h), 3)
+        )
+    })
 }
 
 /// One line on where a tool's a_hv came from: the signal, and the axis rule (ISO 5349-2).

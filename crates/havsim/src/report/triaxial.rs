@@ -1,7 +1,7 @@
 //! Tri-axial replay results: per glove and site, the W_h-weighted value along each handle axis
 //! and their vector sum (text, CSV, Markdown, JSON).
 
-use super::replay::axes_text;
+use super::replay::{axes_text, handle_a8_line};
 use super::{Format, ReportError, Table, json, sig};
 use crate::triaxial::TriaxialResult;
 
@@ -67,12 +67,7 @@ pub fn render(r: &TriaxialResult, format: Format) -> Result<String, ReportError>
         out.push_str(&format!(" ({axes})"));
     }
     out.push('\n');
-    if let Some(h) = r.daily_hours {
-        out.push_str(&format!(
-            "daily exposure {h} h: A(8) = {} m/s2 at the handle (compliance value)\n",
-            sig(havsim_iso::exposure::partial_exposure(s.a_hv, h), 3)
-        ));
-    }
+    out.push_str(&handle_a8_line(s.a_hv, r.daily_hours));
     out.push('\n');
     out.push_str(&t.render(format));
     out.push_str(&format!("\n{}\n", r.note));
